@@ -1,0 +1,54 @@
+# Jupyter Book 1.x configuration (jupyter-book is pinned below 2 in requirements.txt).
+title: "Stability and Performance of Haptic Displays — a reproduction"
+author: "the hapticlib authors"
+copyright: "2026"
+logo: ""
+only_build_toc_files: true
+exclude_patterns:
+  - _build
+  - README.md
+  - tests
+  - benchmarks
+  - data
+  - hapticlib
+  - .ci
+  - ".venv*"
+  - constraints.txt
+  - requirements.txt
+  - "**/.ipynb_checkpoints"
+  - ".*"
+  - ".*/**"
+
+execute:
+  execute_notebooks: force   # CI: every notebook runs on every build
+  allow_errors: false        # a failing cell fails the build
+  timeout: 300               # seconds per cell (the default 30 s is too short for a sweep)
+
+parse:
+  myst_enable_extensions:
+    - dollarmath
+    - amsmath
+    - colon_fence
+    - deflist
+
+bibtex_bibfiles:
+  - book/references.bib
+
+html:
+  use_issues_button: false
+  use_repository_button: false
+  home_page_in_navbar: true
+
+launch_buttons:
+  notebook_interface: classic
+  binderhub_url: ""
+  colab_url: ""
+  thebe: false
+
+sphinx:
+  config:
+    bibtex_reference_style: author_year
+    nb_execution_raise_on_error: true
+    nb_output_stderr: warn
+    html_show_copyright: false
+    suppress_warnings: []

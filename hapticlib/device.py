@@ -1,0 +1,330 @@
+"""The lumped-mass haptic device model of section IV/V (eqs. 25–28).
+
+A single-axis haptic device is a chain of ``n >= 1`` lumped masses ``m[0] … m[n-1]``.
+The human grasps the first mass (the handle), the actuator pushes on the last one.
+Neighbouring masses ``i`` and ``i+1`` are joined by a spring ``k[i]`` and a damper
+``b[i]`` in parallel; the last mass also has a damper to ground, ``ground_damping``
+(``b4`` of the HBFD). All quantities are SI: kg, N/m, N·s/m, s.
+
+Equation of motion, eq. (25),
+
+.. math::
+
+    M \\ddot x + B \\dot x + K x = e_1 F_h - e_n F_d ,
+
+with positions ``x`` positive in one common direction: the human force ``F_h`` acts on the
+handle, the actuator force ``F_d`` acts on the last mass with a minus sign, so that both
+ports follow the paper's immittance convention (see :mod:`hapticlib.twoport`).
+
+Outputs, eq. (26) and (27):
+
+* handle velocity ``v_h = dx_1/dt`` and device velocity ``v_d = dx_n/dt``;
+* the measured force ``F_meas`` of a load cell in the spring–damper between the first two
+  masses (the HBFD's load cell sits between the handle and the stage).
+
+**The eq. (27) choice.** The extracted eq. (27) names ``k3, b3`` but places them on
+``x1, x2`` with the pattern ``-x1 + x2``; the element between ``x1`` and ``x2`` in eq. (25)
+is ``k1, b1``. We read the load cell as element 1 and define
+
+.. math::
+
+    F_{meas} = k_1 (x_1 - x_2) + b_1 (\\dot x_1 - \\dot x_2),
+
+the compression of the load cell, which equals ``+F_h`` in static equilibrium (a push on
+the handle reads positive). The printed pattern ``-x1 + x2`` is the opposite sign; the
+admittance-display chapter shows numerically that only the sign used here, on element 1,
+reproduces the paper's admittance-display numbers. :func:`measured_force_row` can build
+the other readings for that comparison.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = [
+    "Device",
+    "damping_from_ratio",
+    "hbfd",
+    "mass_matrix",
+    "damping_matrix",
+    "stiffness_matrix",
+    "measured_force_row",
+    "natural_frequencies",
+    "static_compliance",
+    "state_matrix",
+    "damped_modes",
+    "HBFD_MASSES",
+    "HBFD_STIFFNESS",
+    "HBFD_DAMPING_RATIO",
+    "HBFD_GROUND_DAMPING",
+    "HBFD_SAMPLE_TIME",
+    "HBFD_ENCODER_RESOLUTION",
+    "HBFD_FORCE_RESOLUTION",
+]
+
+# Section V of the paper: the HBFD, worst-case configuration (stage centred).
+HBFD_MASSES = (0.2, 2.3, 2.0, 0.5)  # kg, handle ... actuator
+HBFD_STIFFNESS = (130e3, 84e3, 874e3)  # N/m
+HBFD_DAMPING_RATIO = 0.1  # eq. (28)
+HBFD_GROUND_DAMPING = 5.0  # N·s/m, b4
+HBFD_SAMPLE_TIME = 1.0e-3  # s
+HBFD_ENCODER_RESOLUTION = 0.015e-3  # m
+HBFD_FORCE_RESOLUTION = 0.05  # N
+
+
+def _check_finite(name: str, values, *, positive: bool, allow_zero: bool = False, indexed: bool = True) -> tuple:
+    out = []
+    for i, v in enumerate(values):
+        label = f"{name}[{i}]" if indexed else name
+        try:
+            x = float(v)
+        except (TypeError, ValueError):
+            raise ValueError(f"{label} must be a number, got {v!r}") from None
+        if isinstance(v, bool):
+            raise ValueError(f"{label} must be a number, got {v!r}")
+        if not math.isfinite(x):
+            raise ValueError(f"{label} must be finite, got {x!r}")
+        if positive and not (x > 0 or (allow_zero and x == 0)):
+            what = "non-negative" if allow_zero else "positive"
+            raise ValueError(f"{label} must be {what}, got {x!r}")
+        out.append(x)
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class Device:
+    """A single-axis lumped-mass haptic device (eq. 25).
+
+    Parameters
+    ----------
+    masses : sequence of float
+        ``m_1 … m_n`` in kg, from the handle (human side) to the actuator. ``n >= 1``.
+    stiffness : sequence of float
+        ``k_1 … k_{n-1}`` in N/m, between neighbouring masses (``n - 1`` values).
+    damping : sequence of float
+        ``b_1 … b_{n-1}`` in N·s/m, in parallel with the springs (``n - 1`` values).
+        Use :meth:`from_damping_ratio` to get them from eq. (28).
+    ground_damping : float
+        Damper from the actuator mass to ground in N·s/m (``b_4`` of the HBFD).
+    sample_time : float
+        Sample period ``T`` of the controller in s.
+    name : str
+        A label.
+    """
+
+    masses: tuple
+    stiffness: tuple
+    damping: tuple
+    ground_damping: float
+    sample_time: float
+    name: str = field(default="device")
+
+    def __post_init__(self):
+        masses = np.atleast_1d(np.asarray(self.masses, dtype=object)).tolist()
+        if len(masses) < 1:
+            raise ValueError("masses must hold at least one mass, got an empty list")
+        masses = _check_finite("masses", masses, positive=True)
+        n = len(masses)
+        stiffness = list(np.atleast_1d(np.asarray(self.stiffness, dtype=object)).tolist())
+        damping = list(np.atleast_1d(np.asarray(self.damping, dtype=object)).tolist())
+        if len(stiffness) != n - 1:
+            raise ValueError(
+                f"stiffness must have {n - 1} values (one between each pair of the {n} masses), "
+                f"got {len(stiffness)}"
+            )
+        if len(damping) != n - 1:
+            raise ValueError(
+                f"damping must have {n - 1} values (one between each pair of the {n} masses), "
+                f"got {len(damping)}"
+            )
+        stiffness = _check_finite("stiffness", stiffness, positive=True) if n > 1 else ()
+        damping = _check_finite("damping", damping, positive=True, allow_zero=True) if n > 1 else ()
+        (ground_damping,) = _check_finite(
+            "ground_damping", [self.ground_damping], positive=True, allow_zero=True, indexed=False
+        )
+        (sample_time,) = _check_finite("sample_time", [self.sample_time], positive=True, indexed=False)
+        object.__setattr__(self, "masses", masses)
+        object.__setattr__(self, "stiffness", stiffness)
+        object.__setattr__(self, "damping", damping)
+        object.__setattr__(self, "ground_damping", ground_damping)
+        object.__setattr__(self, "sample_time", sample_time)
+        object.__setattr__(self, "name", str(self.name))
+
+    @classmethod
+    def from_damping_ratio(
+        cls, masses, stiffness, damping_ratio, ground_damping, sample_time, name="device"
+    ) -> "Device":
+        """Build a device whose element dampers follow eq. (28) with ratio ``damping_ratio``."""
+        (zeta,) = _check_finite("damping_ratio", [damping_ratio], positive=True, allow_zero=True, indexed=False)
+        probe = cls(
+            masses, stiffness, [0.0] * (len(np.atleast_1d(masses)) - 1), ground_damping, sample_time
+        )
+        return cls(
+            probe.masses,
+            probe.stiffness,
+            damping_from_ratio(probe.masses, probe.stiffness, zeta),
+            probe.ground_damping,
+            probe.sample_time,
+            name,
+        )
+
+    @property
+    def n(self) -> int:
+        """Number of lumped masses."""
+        return len(self.masses)
+
+    @property
+    def total_mass(self) -> float:
+        """Sum of the masses in kg (the rigid-body inertia the human feels at low frequency)."""
+        return float(sum(self.masses))
+
+    def replace(self, **changes) -> "Device":
+        """A copy with some fields changed (validated again)."""
+        values = dict(
+            masses=self.masses,
+            stiffness=self.stiffness,
+            damping=self.damping,
+            ground_damping=self.ground_damping,
+            sample_time=self.sample_time,
+            name=self.name,
+        )
+        values.update(changes)
+        return Device(**values)
+
+
+def damping_from_ratio(masses, stiffness, damping_ratio) -> tuple:
+    """Element dampers from a damping ratio, eq. (28).
+
+    .. math::
+
+        b_i = \\zeta \\, 2 \\sqrt{k_i \\, m_i m_{i+1} / (m_i + m_{i+1})}
+
+    i.e. ``zeta`` times the critical damping of the two-mass subsystem ``(m_i, m_{i+1})``
+    joined by ``k_i`` (reduced mass).
+    """
+    m = np.asarray(masses, dtype=float)
+    k = np.asarray(stiffness, dtype=float)
+    if k.shape != (m.size - 1,):
+        raise ValueError(f"stiffness must have {m.size - 1} values, got {k.size}")
+    reduced = m[:-1] * m[1:] / (m[:-1] + m[1:])
+    return tuple(float(x) for x in damping_ratio * 2.0 * np.sqrt(k * reduced))
+
+
+def hbfd(ground_damping: float = HBFD_GROUND_DAMPING, damping_ratio: float = HBFD_DAMPING_RATIO) -> Device:
+    """The paper's HBFD model (section V), worst-case (stage centred) stiffnesses.
+
+    ``ground_damping`` is the rigid-body damping ``b4``: 5.0 N·s/m nominal, 1.2 N·s/m the
+    paper's hindsight value (section VI).
+    """
+    return Device.from_damping_ratio(
+        HBFD_MASSES,
+        HBFD_STIFFNESS,
+        damping_ratio,
+        ground_damping,
+        HBFD_SAMPLE_TIME,
+        name=f"HBFD (b4 = {ground_damping:g} N·s/m)",
+    )
+
+
+def _chain_matrix(n: int, element: tuple, ground: float = 0.0) -> np.ndarray:
+    out = np.zeros((n, n))
+    for i, c in enumerate(element):
+        out[i, i] += c
+        out[i + 1, i + 1] += c
+        out[i, i + 1] -= c
+        out[i + 1, i] -= c
+    out[n - 1, n - 1] += ground
+    return out
+
+
+def mass_matrix(device: Device) -> np.ndarray:
+    """Diagonal mass matrix ``M`` of eq. (25), kg."""
+    return np.diag(np.asarray(device.masses, dtype=float))
+
+
+def damping_matrix(device: Device) -> np.ndarray:
+    """Tridiagonal damping matrix ``B`` of eq. (25), N·s/m, ground damper on the last mass."""
+    return _chain_matrix(device.n, device.damping, device.ground_damping)
+
+
+def stiffness_matrix(device: Device) -> np.ndarray:
+    """Tridiagonal stiffness matrix ``K`` of eq. (25), N/m (singular: the chain is free)."""
+    return _chain_matrix(device.n, device.stiffness)
+
+
+def measured_force_row(device: Device, element: int = 0, sign: float = +1.0):
+    """Row vectors ``(c_x, c_v)`` with ``F_meas = c_x · x + c_v · dx/dt`` (eq. 27).
+
+    ``element`` picks the spring–damper that carries the load cell (0 is the element between
+    the first two masses, the HBFD's load cell); ``sign = +1`` measures its compression
+    ``k (x_i - x_{i+1}) + b (v_i - v_{i+1})``, ``sign = -1`` its tension (the pattern printed
+    in the extracted eq. 27).
+    """
+    n = device.n
+    if n < 2:
+        raise ValueError(f"a measured force needs at least 2 masses, the device has {n}")
+    if not (0 <= element < n - 1):
+        raise ValueError(f"element must be between 0 and {n - 2}, got {element}")
+    if sign not in (1, -1):
+        raise ValueError(f"sign must be +1 or -1, got {sign!r}")
+    d = np.zeros(n)
+    d[element], d[element + 1] = sign, -sign
+    return device.stiffness[element] * d, device.damping[element] * d
+
+
+def natural_frequencies(device: Device) -> np.ndarray:
+    """Undamped natural frequencies in rad/s, ascending (``sqrt`` of eig(K, M)).
+
+    The first is the rigid-body mode (0 rad/s, up to rounding); the other ``n - 1`` are the
+    flexible modes.
+    """
+    from scipy.linalg import eigh
+
+    lam = eigh(stiffness_matrix(device), mass_matrix(device), eigvals_only=True)
+    return np.sqrt(np.clip(lam, 0.0, None))
+
+
+def static_compliance(device: Device) -> float:
+    """Static compliance between the handle and the actuator mass, m/N.
+
+    The springs are in series, so this is ``sum(1 / k_i)``.
+    """
+    return float(sum(1.0 / k for k in device.stiffness))
+
+
+def state_matrix(device: Device) -> np.ndarray:
+    """State matrix of eq. (25) with states ``(x, dx/dt)``, shape ``(2n, 2n)``."""
+    n = device.n
+    Minv = np.diag(1.0 / np.asarray(device.masses))
+    return np.block(
+        [[np.zeros((n, n)), np.eye(n)], [-Minv @ stiffness_matrix(device), -Minv @ damping_matrix(device)]]
+    )
+
+
+def damped_modes(device: Device):
+    """Modes of the damped chain: natural frequencies (rad/s) and damping ratios.
+
+    From the eigenvalues ``lambda`` of :func:`state_matrix`: for each complex pair,
+    ``w_n = |lambda|`` and ``zeta = -Re(lambda) / |lambda|``. Real eigenvalues (the rigid-body
+    mode: one at 0 for the position, one at ``-b_n / sum(m)`` damped by the ground damper) are
+    returned separately.
+
+    Returns
+    -------
+    wn : ndarray, shape ``(n_flex,)``
+        Natural frequencies of the oscillatory modes, ascending.
+    zeta : ndarray, shape ``(n_flex,)``
+        Their damping ratios.
+    real_poles : ndarray
+        The real eigenvalues (1/s), descending.
+    """
+    lam = np.linalg.eigvals(state_matrix(device))
+    scale = np.max(np.abs(lam))
+    pairs = lam[lam.imag > 1e-9 * scale]
+    real = np.sort(lam[np.abs(lam.imag) <= 1e-9 * scale].real)[::-1]
+    order = np.argsort(np.abs(pairs))
+    pairs = pairs[order]
+    return np.abs(pairs), -pairs.real / np.abs(pairs), real

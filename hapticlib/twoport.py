@@ -1,0 +1,356 @@
+"""Two-port analysis: immittance forms, Llewellyn's criteria (eq. 1), scattering.
+
+This module owns the immittance convention used throughout :mod:`hapticlib`.
+
+**Sign convention.** A two-port has forces ``F1, F2`` (effort) and velocities ``v1, v2``
+(flow) at its ports. Following the paper, the immittance matrices map between the forces
+``(F1, F2)`` and the velocities ``(v1, -v2)``: the port-2 velocity enters *negated*, so that
+
+.. math::
+
+    y^T u = F_1 v_1 + F_2 (-v_2)
+
+is the power flowing into the two-port. An impedance is ``F / v`` in N·s/m, an admittance
+``v / F`` in m/(N·s). With the port-2 flow taken as ``-v2`` the standard circuit formulas
+(currents flowing into both ports) apply unchanged. The four forms are
+
+* ``"Z"`` (impedance):            ``[F1, F2]  = Z [v1, -v2]``
+* ``"Y"`` (admittance):           ``[v1, -v2] = Y [F1, F2]``
+* ``"H"`` (hybrid):               ``[F1, -v2] = H [v1, F2]``
+* ``"G"`` (alternate hybrid):     ``[v1, F2]  = G [F1, -v2]``
+
+**Array layout.** Frequency comes first: a two-port swept over ``nw`` frequencies is a
+complex array of shape ``(nw, 2, 2)`` (any leading shape ``(..., 2, 2)`` is accepted, a
+single ``(2, 2)`` matrix too) and ``P[..., 0, 0]`` is ``p11``. No function mutates its
+inputs.
+
+**Conversions** are principal pivot transforms. Each form is the set of ports whose effort
+and flow are exchanged relative to ``Z``: ``Z = {}``, ``G = {0}``, ``H = {1}``,
+``Y = {0, 1}``. Converting from one form to another pivots on the symmetric difference of
+their sets (a single pivot, or a pivot on both indices, which is the matrix inverse).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = [
+    "FORMS",
+    "convert",
+    "z2y",
+    "y2z",
+    "z2h",
+    "h2z",
+    "z2g",
+    "g2z",
+    "y2h",
+    "h2y",
+    "y2g",
+    "g2y",
+    "h2g",
+    "g2h",
+    "LlewellynResult",
+    "llewellyn",
+    "is_passive_oneport",
+    "scattering",
+    "edwards_sinsky_mu",
+]
+
+#: Exchanged ports of each immittance form, relative to the impedance form.
+FORMS = {
+    "Z": frozenset(),
+    "G": frozenset({0}),
+    "H": frozenset({1}),
+    "Y": frozenset({0, 1}),
+}
+
+# A 2x2 determinant counts as zero if it is this small relative to its two products.
+_DET_EPS = 4 * np.finfo(float).eps
+
+
+def _as_twoport(P, name: str = "P") -> np.ndarray:
+    """Return ``P`` as an inexact array of shape ``(..., 2, 2)`` (a new array or a view)."""
+    A = np.asarray(P)
+    if A.ndim < 2 or A.shape[-2:] != (2, 2):
+        raise ValueError(f"{name} must have shape (..., 2, 2), got shape {A.shape}")
+    return A.astype(np.result_type(A.dtype, np.float64), copy=False)
+
+
+def _form(name) -> str:
+    key = str(name).upper()
+    if key not in FORMS:
+        raise ValueError(f"unknown immittance form {name!r}; valid forms are {', '.join(FORMS)}")
+    return key
+
+
+def _first_index(bad: np.ndarray):
+    idx = tuple(int(i) for i in np.argwhere(bad)[0])
+    return idx[0] if len(idx) == 1 else idx
+
+
+def _pivot(A: np.ndarray, i: int):
+    """Principal pivot on index ``i`` of the 2x2 matrices ``A``; returns ``(B, bad)``."""
+    j = 1 - i
+    aii, aij, aji, ajj = A[..., i, i], A[..., i, j], A[..., j, i], A[..., j, j]
+    B = np.empty_like(A)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        B[..., i, i] = 1 / aii
+        B[..., i, j] = -aij / aii
+        B[..., j, i] = aji / aii
+        B[..., j, j] = ajj - aji * aij / aii
+    return B, aii == 0
+
+
+def _invert(A: np.ndarray):
+    """Pivot on both indices, i.e. the inverse of each 2x2 matrix; returns ``(B, bad)``.
+
+    A determinant is treated as zero when ``|det| <= 4 eps (|a00 a11| + |a01 a10|)``
+    (it is then pure cancellation error).
+    """
+    a00, a01, a10, a11 = A[..., 0, 0], A[..., 0, 1], A[..., 1, 0], A[..., 1, 1]
+    p, q = a00 * a11, a01 * a10
+    det = p - q
+    bad = np.abs(det) <= _DET_EPS * (np.abs(p) + np.abs(q))
+    B = np.empty_like(A)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        B[..., 0, 0] = a11 / det
+        B[..., 0, 1] = -a01 / det
+        B[..., 1, 0] = -a10 / det
+        B[..., 1, 1] = a00 / det
+    return B, bad
+
+
+def convert(P, from_form: str, to_form: str) -> np.ndarray:
+    """Convert a two-port between the immittance forms ``"Z"``, ``"Y"``, ``"H"``, ``"G"``.
+
+    Parameters
+    ----------
+    P : array_like, shape (..., 2, 2)
+        Two-port matrices in form `from_form`, frequency first.
+    from_form, to_form : {"Z", "Y", "H", "G"}
+        Source and target forms (case-insensitive); see the module docstring.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 2, 2)
+        A new array in form `to_form` (a copy of `P` if the forms are equal).
+
+    Raises
+    ------
+    ValueError
+        If `P` does not have shape ``(..., 2, 2)``, a form name is unknown, or the target
+        form does not exist at some frequency (zero pivot; the message names the forms and
+        the first bad index).
+
+    Notes
+    -----
+    Principal pivot transform on the symmetric difference of the forms' exchanged-port
+    sets (``Z = {}``, ``G = {0}``, ``H = {1}``, ``Y = {0, 1}``). A pivot on index ``i``,
+    with ``j`` the other index, gives ``b_ii = 1/a_ii``, ``b_ij = -a_ij/a_ii``,
+    ``b_ji = a_ji/a_ii``, ``b_jj = a_jj - a_ji a_ij/a_ii``; a pivot on both indices is the
+    matrix inverse. A single pivot is zero if ``a_ii == 0``; a double pivot if the
+    determinant is zero up to rounding.
+    """
+    A = _as_twoport(P)
+    src, dst = _form(from_form), _form(to_form)
+    idx = FORMS[src] ^ FORMS[dst]
+    if not idx:
+        return A.copy()
+    B, bad = _invert(A) if len(idx) == 2 else _pivot(A, next(iter(idx)))
+    if np.any(bad):
+        raise ValueError(
+            f"cannot convert {src} to {dst}: zero pivot (the {dst} form does not exist) "
+            f"at index {_first_index(bad)}"
+        )
+    return B
+
+
+def _wrapper(src: str, dst: str):
+    def f(P):
+        return convert(P, src, dst)
+
+    f.__name__ = f.__qualname__ = f"{src.lower()}2{dst.lower()}"
+    f.__doc__ = f"Convert a ``(..., 2, 2)`` two-port from {src} to {dst} form; see :func:`convert`."
+    return f
+
+
+z2y, y2z = _wrapper("Z", "Y"), _wrapper("Y", "Z")
+z2h, h2z = _wrapper("Z", "H"), _wrapper("H", "Z")
+z2g, g2z = _wrapper("Z", "G"), _wrapper("G", "Z")
+y2h, h2y = _wrapper("Y", "H"), _wrapper("H", "Y")
+y2g, g2y = _wrapper("Y", "G"), _wrapper("G", "Y")
+h2g, g2h = _wrapper("H", "G"), _wrapper("G", "H")
+
+
+def _check_rtol(rtol) -> float:
+    rtol = float(rtol)
+    if not rtol >= 0:
+        raise ValueError(f"rtol must be >= 0, got {rtol}")
+    return rtol
+
+
+@dataclass(frozen=True, eq=False)
+class LlewellynResult:
+    """Outcome of :func:`llewellyn`, one entry per frequency (shape ``P.shape[:-2]``).
+
+    Attributes
+    ----------
+    stable : numpy.ndarray of bool
+        Unconditionally stable (all three criteria hold, within tolerance).
+    margin : numpy.ndarray of float
+        ``2 Re p11 Re p22 - |p12 p21| - Re(p12 p21)``, the product inequality of eq. (1).
+    re_p11, re_p22 : numpy.ndarray of float
+        ``Re p11`` and ``Re p22``.
+    eta : numpy.ndarray of float
+        ``(2 Re p11 Re p22 - Re(p12 p21)) / |p12 p21|`` (Rollett's stability factor);
+        ``eta >= 1`` iff ``margin >= 0``. Where ``p12 p21 = 0`` it is ``+inf`` if the
+        numerator is ``>= 0`` and ``-inf`` otherwise, which keeps that equivalence.
+    """
+
+    stable: np.ndarray
+    margin: np.ndarray
+    re_p11: np.ndarray
+    re_p22: np.ndarray
+    eta: np.ndarray
+
+    @property
+    def all(self) -> bool:
+        """True iff the two-port is unconditionally stable at every frequency."""
+        return bool(np.all(self.stable))
+
+
+def llewellyn(P, rtol: float = 1e-12) -> LlewellynResult:
+    """Llewellyn's unconditional-stability criteria, eq. (1).
+
+    A two-port is unconditionally stable (stable for every pair of passive terminations)
+    iff, at every frequency,
+
+    .. math::
+
+        \\mathrm{Re}\\,p_{11} \\ge 0, \\quad \\mathrm{Re}\\,p_{22} \\ge 0, \\quad
+        2\\,\\mathrm{Re}\\,p_{11}\\,\\mathrm{Re}\\,p_{22}
+        - |p_{12} p_{21}| - \\mathrm{Re}(p_{12} p_{21}) \\ge 0 .
+
+    The paper writes eq. (1) with ``Re p11 >= 0`` and the product inequality only;
+    ``Re p22 >= 0`` follows from them when ``Re p11 > 0``, but not when ``Re p11 = 0``, so
+    it is checked explicitly here. The criteria hold in any immittance form (Z, Y, H or G),
+    with the same verdict; they presume the two-port itself has no unstable poles (its
+    immittance parameters are analytic in the closed right half-plane).
+
+    Parameters
+    ----------
+    P : array_like, shape (..., 2, 2)
+        Two-port in any immittance form, frequency first.
+    rtol : float, optional
+        Relative tolerance, ``>= 0``. A quantity counts as ``>= 0`` if it is
+        ``>= -rtol * scale``, with the per-frequency scale ``|p11|`` for ``Re p11``,
+        ``|p22|`` for ``Re p22`` and ``2 |Re p11| |Re p22| + 2 |p12 p21|`` for the margin
+        (the size of its terms, so that cancellation error in lossless networks is not
+        mistaken for activity).
+
+    Returns
+    -------
+    LlewellynResult
+
+    Raises
+    ------
+    ValueError
+        If `P` does not have shape ``(..., 2, 2)`` or `rtol` is negative.
+    """
+    A = _as_twoport(P)
+    rtol = _check_rtol(rtol)
+    p11, p22 = A[..., 0, 0], A[..., 1, 1]
+    re11, re22 = np.real(p11), np.real(p22)
+    prod = A[..., 0, 1] * A[..., 1, 0]
+    aprod = np.abs(prod)
+    num = 2 * re11 * re22 - np.real(prod)
+    margin = num - aprod
+    with np.errstate(divide="ignore", invalid="ignore"):
+        eta = np.where(aprod == 0, np.where(num >= 0, np.inf, -np.inf), num / aprod)
+    stable = (
+        (re11 >= -rtol * np.abs(p11))
+        & (re22 >= -rtol * np.abs(p22))
+        & (margin >= -rtol * (2 * np.abs(re11) * np.abs(re22) + 2 * aprod))
+    )
+    return LlewellynResult(stable=stable, margin=margin, re_p11=re11, re_p22=re22, eta=eta)
+
+
+def is_passive_oneport(Z, rtol: float = 1e-12) -> np.ndarray:
+    """One-port passivity, ``Re Z >= 0``, at each frequency.
+
+    Works for an impedance or an admittance (the real part of one is non-negative iff that
+    of the other is).
+
+    Parameters
+    ----------
+    Z : array_like
+        Complex one-port immittance, any shape.
+    rtol : float, optional
+        Relative tolerance, ``>= 0``: ``Re Z`` counts as ``>= 0`` if ``Re Z >= -rtol |Z|``.
+
+    Returns
+    -------
+    numpy.ndarray of bool, same shape as `Z`
+    """
+    rtol = _check_rtol(rtol)
+    Z = np.asarray(Z)
+    return np.asarray(np.real(Z) >= -rtol * np.abs(Z))
+
+
+def scattering(P, form: str = "Z", z0: float = 1.0) -> np.ndarray:
+    """Scattering matrix ``S = (Z - z0 I)(Z + z0 I)^{-1}``.
+
+    Parameters
+    ----------
+    P : array_like, shape (..., 2, 2)
+        Two-port in immittance form `form`; it is converted to Z first.
+    form : {"Z", "Y", "H", "G"}, optional
+        Form of `P`.
+    z0 : float, optional
+        Positive real reference impedance (N·s/m), the same at both ports.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 2, 2)
+
+    Raises
+    ------
+    ValueError
+        If `z0` is not a positive finite real number, `P` has the wrong shape, the Z form
+        does not exist, or ``Z + z0 I`` is singular at some frequency.
+    """
+    if np.iscomplexobj(z0) or np.ndim(z0) != 0 or not (np.isfinite(z0) and z0 > 0):
+        raise ValueError(f"z0 must be a positive finite real number, got {z0!r}")
+    Z = convert(P, form, "Z")
+    eye = np.eye(2) * float(z0)
+    inv, bad = _invert(Z + eye)
+    if np.any(bad):
+        raise ValueError(f"Z + z0*I is singular at index {_first_index(bad)}")
+    # (Z - z0 I) and (Z + z0 I)^{-1} commute, so the order of the product is immaterial.
+    return inv @ (Z - eye)
+
+
+def edwards_sinsky_mu(S) -> np.ndarray:
+    """Edwards–Sinsky stability parameter ``mu`` of a scattering matrix.
+
+    ``mu = (1 - |S11|^2) / (|S22 - Delta conj(S11)| + |S12 S21|)`` with
+    ``Delta = det S`` (Edwards & Sinsky, IEEE Trans. MTT 40(12), 1992). A two-port without
+    internal instability is unconditionally stable iff ``mu > 1``. Used here only as an
+    independent cross-check of :func:`llewellyn`.
+
+    Parameters
+    ----------
+    S : array_like, shape (..., 2, 2)
+        Scattering matrices, frequency first.
+
+    Returns
+    -------
+    numpy.ndarray of float, shape ``S.shape[:-2]``
+    """
+    S = _as_twoport(S, "S")
+    s11, s12, s21, s22 = S[..., 0, 0], S[..., 0, 1], S[..., 1, 0], S[..., 1, 1]
+    delta = s11 * s22 - s12 * s21
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return (1 - np.abs(s11) ** 2) / (np.abs(s22 - delta * np.conj(s11)) + np.abs(s12 * s21))
