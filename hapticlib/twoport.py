@@ -54,6 +54,7 @@ __all__ = [
     "LlewellynResult",
     "llewellyn",
     "is_passive_oneport",
+    "p22_bound",
     "scattering",
     "edwards_sinsky_mu",
 ]
@@ -275,6 +276,40 @@ def llewellyn(P, rtol: float = 1e-12) -> LlewellynResult:
         & (margin >= -rtol * (2 * np.abs(re11) * np.abs(re22) + 2 * aprod))
     )
     return LlewellynResult(stable=stable, margin=margin, re_p11=re11, re_p22=re22, eta=eta)
+
+
+def p22_bound(P) -> np.ndarray:
+    """The least real part a term added to ``p22`` needs for unconditional stability.
+
+    Adding a one-port ``c`` to ``p22`` (a shunt coupling in the admittance form, eq. 7, or a
+    series coupling in the alternate hybrid form, eq. 19) changes only the lower-right entry.
+    With ``Re p11 > 0``, Llewellyn's criteria (eq. 1) then hold at a frequency iff
+
+    .. math::
+
+        \\mathrm{Re}\\,c \\ge \\frac{|p_{12} p_{21}| + \\mathrm{Re}(p_{12} p_{21})}
+        {2\\,\\mathrm{Re}\\,p_{11}} - \\mathrm{Re}\\,p_{22},
+
+    the right-hand side of eq. (9) (``P = Y``, ``c = 1/Z_ci``) and of eq. (21) (``P = G``,
+    ``c = Z_cA``). Where ``Re p11 <= 0`` no such ``c`` exists and the bound is ``+inf``
+    (``Re p11 = 0`` with ``p12 p21`` real and non-positive gives ``-Re p22``).
+
+    Parameters
+    ----------
+    P : array_like, shape (..., 2, 2)
+
+    Returns
+    -------
+    ndarray of float, shape ``P.shape[:-2]``
+    """
+    A = _as_twoport(P)
+    prod = A[..., 0, 1] * A[..., 1, 0]
+    num = np.abs(prod) + np.real(prod)
+    re11 = np.real(A[..., 0, 0])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        first = np.where(re11 > 0, num / (2 * np.where(re11 > 0, re11, 1.0)), np.where(num > 0, np.inf, 0.0))
+    first = np.where(re11 < 0, np.inf, first)
+    return first - np.real(A[..., 1, 1])
 
 
 def is_passive_oneport(Z, rtol: float = 1e-12) -> np.ndarray:

@@ -1,0 +1,191 @@
+"""Command line: ``python -m hapticlib``.
+
+::
+
+    python -m hapticlib design impedance DEVICE.toml --bc 100 [--wmin 1] [--json]
+    python -m hapticlib zwidth impedance DEVICE.toml --kc 50e3 --bc 100 [--wmin 1] [--json]
+    python -m hapticlib design admittance DEVICE.toml --kp 50e3 --kd 100 --ratio 50 [--wmin 1] [--json]
+    python -m hapticlib zwidth admittance DEVICE.toml --kp 50e3 --kd 100 --mc 8 --bc 400 [--wmin 1] [--json]
+
+Bad input (a device-file error, a negative or non-finite option, a missing option) prints one
+line on stderr and exits with status 2, never a traceback. ``--json`` prints one JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+from . import __version__
+from .couplings import MassDamperCoupling, SpringDamperCoupling
+from .devicefile import load_device
+from .displays import (
+    PDController,
+    admittance_report,
+    design_admittance,
+    design_impedance,
+    impedance_report,
+)
+
+EXIT_USAGE = 2
+
+
+class UsageError(ValueError):
+    """Bad command-line input."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argparse parser whose errors are one line and exit status 2."""
+
+    def error(self, message):
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def _number(name: str, unit: str, *, allow_zero: bool):
+    def parse(text: str) -> float:
+        try:
+            x = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number ({unit}), got {text!r}") from None
+        if not math.isfinite(x) or x < 0 or (x == 0 and not allow_zero):
+            what = "non-negative" if allow_zero else "positive"
+            raise argparse.ArgumentTypeError(f"{name} must be a finite {what} number ({unit}), got {text!r}")
+        return x
+
+    return parse
+
+
+def _count(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--n must be an integer number of grid points, got {text!r}") from None
+    if n < 2:
+        raise argparse.ArgumentTypeError(f"--n must be at least 2, got {text!r}")
+    return n
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("device", metavar="DEVICE.toml", help="device file (see data/devices/hbfd.toml)")
+    p.add_argument("--wmin", type=_number("--wmin", "rad/s", allow_zero=False), default=1.0,
+                   help="lowest frequency of the design grid in rad/s (default 1); the grid runs up to Nyquist pi/T")
+    p.add_argument("--n", type=_count, default=10_000, help="number of grid points (default 10000)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="python -m hapticlib",
+        description="Virtual coupling design and impedance range (Z-width) of haptic displays, after "
+        "Adams, Moreyra & Hannaford (1998). SI units: N/m, N*s/m, kg, rad/s.",
+    )
+    parser.add_argument("--version", action="version", version=f"hapticlib {__version__}")
+    verbs = parser.add_subparsers(dest="verb", metavar="VERB", parser_class=_Parser)
+    verbs.required = True
+
+    design = verbs.add_parser("design", help="design the virtual coupling for a device",
+                              description="Design the virtual coupling that makes the haptic interface "
+                              "unconditionally stable (Llewellyn) with the best performance.")
+    dkinds = design.add_subparsers(dest="display", metavar="DISPLAY", parser_class=_Parser)
+    dkinds.required = True
+    di = dkinds.add_parser("impedance", help="largest k_c for a given b_c, eq. (9)",
+                           description="Impedance display: the largest coupling stiffness k_c (N/m) for "
+                           "which eq. (9) holds at every grid frequency, for the given damping b_c.")
+    _common(di)
+    di.add_argument("--bc", type=_number("--bc", "N*s/m", allow_zero=True), required=True,
+                    help="coupling damping b_c in N*s/m")
+    da = dkinds.add_parser("admittance", help="smallest m_c along b_c/m_c = ratio, eq. (21)",
+                           description="Admittance display: with the PD loop k_p, k_d (eq. 30), the smallest "
+                           "coupling mass m_c (kg), with b_c = ratio * m_c, for which eq. (21) holds at every "
+                           "grid frequency.")
+    _common(da)
+    da.add_argument("--kp", type=_number("--kp", "N/m", allow_zero=True), required=True, help="PD proportional gain k_p in N/m")
+    da.add_argument("--kd", type=_number("--kd", "N*s/m", allow_zero=True), required=True, help="PD derivative gain k_d in N*s/m")
+    da.add_argument("--ratio", type=_number("--ratio", "1/s", allow_zero=False), required=True,
+                    help="b_c / m_c in 1/s (the paper's couplings have 50)")
+
+    zw = verbs.add_parser("zwidth", help="stability verdict and impedance range of a coupling",
+                          description="Check a coupling for unconditional stability (Llewellyn, eq. 1) and "
+                          "report the impedance range: k_max (N/m), b_min (N*s/m), m_min (kg) at the lowest "
+                          "grid frequency.")
+    zkinds = zw.add_subparsers(dest="display", metavar="DISPLAY", parser_class=_Parser)
+    zkinds.required = True
+    zi = zkinds.add_parser("impedance", help="spring-damper coupling k_c, b_c (eqs. 7, 11, 12)",
+                           description="Impedance display with the coupling k_c, b_c of eq. (4).")
+    _common(zi)
+    zi.add_argument("--kc", type=_number("--kc", "N/m", allow_zero=True), required=True, help="coupling stiffness k_c in N/m")
+    zi.add_argument("--bc", type=_number("--bc", "N*s/m", allow_zero=True), required=True, help="coupling damping b_c in N*s/m")
+    za = zkinds.add_parser("admittance", help="PD loop k_p, k_d and mass-damper coupling m_c, b_c (eqs. 19, 23, 24)",
+                           description="Admittance display with the PD loop k_p, k_d (eq. 30) and the series "
+                           "coupling m_c, b_c of eq. (16).")
+    _common(za)
+    za.add_argument("--kp", type=_number("--kp", "N/m", allow_zero=True), required=True, help="PD proportional gain k_p in N/m")
+    za.add_argument("--kd", type=_number("--kd", "N*s/m", allow_zero=True), required=True, help="PD derivative gain k_d in N*s/m")
+    za.add_argument("--mc", type=_number("--mc", "kg", allow_zero=False), required=True, help="coupling mass m_c in kg")
+    za.add_argument("--bc", type=_number("--bc", "N*s/m", allow_zero=False), required=True, help="coupling damping b_c in N*s/m")
+    return parser
+
+
+def _run(args) -> tuple[dict, str]:
+    device = load_device(args.device)
+    common = {"device": device.name, "wmin": args.wmin, "n": args.n}
+    if args.verb == "design" and args.display == "impedance":
+        r = design_impedance(device, args.bc, args.wmin, args.n)
+        out = {"kc_max": r.kc_max, "bc": r.b_c, "feasible": r.feasible, "w_bind": r.w_bind, **common}
+        text = (f"{device.name}: impedance display, b_c = {r.b_c:g} N*s/m\n"
+                f"largest k_c meeting eq. (9): {r.kc_max:.6g} N/m ({r.kc_max / 1e3:.4g} kN/m)"
+                + ("" if r.feasible else " -- no k_c works with this b_c") + "\n"
+                f"the bound binds at {r.w_bind:.4g} rad/s (grid {args.n} points from {args.wmin:g} rad/s to Nyquist)")
+    elif args.verb == "design":
+        r = design_admittance(device, PDController(args.kp, args.kd), args.ratio, args.wmin, args.n)
+        out = {"mc_min": r.mc_min, "bc_min": r.bc_min, "ratio": r.ratio, "kp": args.kp, "kd": args.kd,
+               "feasible": r.feasible, "w_bind": r.w_bind, **common}
+        text = (f"{device.name}: admittance display, k_p = {args.kp:g} N/m, k_d = {args.kd:g} N*s/m, "
+                f"b_c/m_c = {r.ratio:g} 1/s\n"
+                f"smallest coupling meeting eq. (21): m_c = {r.mc_min:.5g} kg, b_c = {r.bc_min:.5g} N*s/m"
+                + ("" if r.feasible else " -- no finite coupling works") + "\n"
+                f"the bound binds at {r.w_bind:.4g} rad/s (grid {args.n} points from {args.wmin:g} rad/s to Nyquist)")
+    elif args.display == "impedance":
+        rep = impedance_report(device, SpringDamperCoupling(args.kc, args.bc), args.wmin, args.n)
+        f = rep.figures
+        out = {"unconditionally_stable": rep.unconditionally_stable, "k_max": f.k_max, "b_min": f.b_min,
+               "m_min": f.m_min, "kc": args.kc, "bc": args.bc, **common}
+        text = (f"{device.name}: impedance display, k_c = {args.kc:g} N/m, b_c = {args.bc:g} N*s/m\n"
+                f"unconditionally stable (eq. 8): {'yes' if rep.unconditionally_stable else 'no'}\n"
+                f"k_max = {f.k_max:.5g} N/m, b_min = {f.b_min:.4g} N*s/m, m_min = {f.m_min:.4g} kg "
+                f"(at {f.w0:g} rad/s)")
+    else:
+        rep = admittance_report(device, PDController(args.kp, args.kd), MassDamperCoupling(args.mc, args.bc),
+                                args.wmin, args.n)
+        f = rep.figures
+        out = {"unconditionally_stable": rep.unconditionally_stable, "k_max": f.k_max, "b_min": f.b_min,
+               "m_min": f.m_min, "kp": args.kp, "kd": args.kd, "mc": args.mc, "bc": args.bc, **common}
+        text = (f"{device.name}: admittance display, k_p = {args.kp:g} N/m, k_d = {args.kd:g} N*s/m, "
+                f"m_c = {args.mc:g} kg, b_c = {args.bc:g} N*s/m\n"
+                f"unconditionally stable (eq. 20): {'yes' if rep.unconditionally_stable else 'no'}\n"
+                f"k_max = {f.k_max:.5g} N/m, b_min = {f.b_min:.4g} N*s/m, m_min = {f.m_min:.4g} kg "
+                f"(at {f.w0:g} rad/s)")
+    return out, text
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        out, text = _run(args)
+    except (ValueError, OSError) as exc:
+        message = " ".join(str(exc).split())
+        print(f"error: {message}", file=sys.stderr)
+        return EXIT_USAGE
+    if args.json:
+        print(json.dumps({k: (v if _finite(v) else None) for k, v in out.items()}, allow_nan=False))
+    else:
+        print(text)
+    return 0
+
+
+def _finite(v) -> bool:
+    """JSON has no inf or nan: such values are written as null."""
+    return not isinstance(v, float) or math.isfinite(v)
