@@ -2,4 +2,5 @@ format: jb-book
 root: book/intro
 chapters:
   - file: book/model
+  - file: book/impedance
   - file: book/references

@@ -30,6 +30,7 @@ from .displays import (
 )
 
 EXIT_USAGE = 2
+MAX_GRID = 1_000_000  # grid points: a (n, 4, 4) complex solve stays well under a GB
 
 
 class UsageError(ValueError):
@@ -62,8 +63,8 @@ def _count(text: str) -> int:
         n = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"--n must be an integer number of grid points, got {text!r}") from None
-    if n < 2:
-        raise argparse.ArgumentTypeError(f"--n must be at least 2, got {text!r}")
+    if not 2 <= n <= MAX_GRID:
+        raise argparse.ArgumentTypeError(f"--n must be between 2 and {MAX_GRID} grid points, got {text!r}")
     return n
 
 
@@ -87,16 +88,19 @@ def build_parser() -> argparse.ArgumentParser:
 
     design = verbs.add_parser("design", help="design the virtual coupling for a device",
                               description="Design the virtual coupling that makes the haptic interface "
-                              "unconditionally stable (Llewellyn) with the best performance.")
+                              "unconditionally stable (Llewellyn) with the best performance: the stiffest "
+                              "spring-damper k_c (N/m) for a damping b_c (N*s/m) on an impedance display, the "
+                              "lightest mass-damper m_c (kg), b_c (N*s/m) on an admittance display. Frequencies "
+                              "in rad/s.")
     dkinds = design.add_subparsers(dest="display", metavar="DISPLAY", parser_class=_Parser)
     dkinds.required = True
-    di = dkinds.add_parser("impedance", help="largest k_c for a given b_c, eq. (9)",
+    di = dkinds.add_parser("impedance", help="largest k_c (N/m) for a given b_c (N*s/m), eq. (9)",
                            description="Impedance display: the largest coupling stiffness k_c (N/m) for "
                            "which eq. (9) holds at every grid frequency, for the given damping b_c.")
     _common(di)
     di.add_argument("--bc", type=_number("--bc", "N*s/m", allow_zero=True), required=True,
                     help="coupling damping b_c in N*s/m")
-    da = dkinds.add_parser("admittance", help="smallest m_c along b_c/m_c = ratio, eq. (21)",
+    da = dkinds.add_parser("admittance", help="smallest m_c (kg) along b_c/m_c = ratio (1/s), eq. (21)",
                            description="Admittance display: with the PD loop k_p, k_d (eq. 30), the smallest "
                            "coupling mass m_c (kg), with b_c = ratio * m_c, for which eq. (21) holds at every "
                            "grid frequency.")
@@ -175,7 +179,7 @@ def main(argv=None) -> int:
     try:
         args = parser.parse_args(argv)
         out, text = _run(args)
-    except (ValueError, OSError) as exc:
+    except (ValueError, OSError, ArithmeticError) as exc:
         message = " ".join(str(exc).split())
         print(f"error: {message}", file=sys.stderr)
         return EXIT_USAGE

@@ -80,11 +80,11 @@ def largest_gain(L, c0, a, c) -> np.ndarray:
     form that avoids cancellation.
     """
     L, c0, a, c = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (L, c0, a, c)))
-    A = L * (a * a + c * c)
-    B = 2.0 * L * a * c0 - a
-    C = L * c0 * c0 - c0
-    disc = B * B - 4.0 * A * C
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(all="ignore"):  # extreme gains overflow to inf, which the masks below handle
+        A = L * (a * a + c * c)
+        B = 2.0 * L * a * c0 - a
+        C = L * c0 * c0 - c0
+        disc = B * B - 4.0 * A * C
         sq = np.sqrt(np.maximum(disc, 0.0))
         root = np.where(B <= 0, (-B + sq) / (2.0 * A), 2.0 * C / (-B - sq))
     out = np.where(L <= 0, np.inf, root)
@@ -333,9 +333,9 @@ def mc_requirements(G, w, sample_time: float, ratio: float) -> np.ndarray:
     infinite).
     """
     L = admittance_bound(G)
-    alpha = 1.0 / ratio + sample_time / 2.0
     beta = _half_cot(w, sample_time)
-    with np.errstate(invalid="ignore"):
+    with np.errstate(all="ignore"):  # a tiny ratio overflows alpha**2 to inf: then no finite mass works
+        alpha = np.float64(1.0) / ratio + sample_time / 2.0
         req = L * (alpha**2 + beta**2) / alpha
     return np.where(L <= 0, 0.0, req)
 
