@@ -3,4 +3,5 @@ root: book/intro
 chapters:
   - file: book/model
   - file: book/impedance
+  - file: book/admittance
   - file: book/references
