@@ -1,0 +1,232 @@
+"""The sampled-data simulator, validated against results nobody here wrote.
+
+- Gil, Avello, Rubio & Florez (IEEE TCST 12(4), 2004): exact critical stiffness of a sampled
+  virtual spring on a 1-DOF mass-damper with a zero-order hold, and its one-sample-delay
+  counterpart derived here from the sampled closed loop.
+- Colgate & Schenkel (J. Robotic Systems 14(1), 1997): a sampled wall K with backward-difference
+  damping B on a device with damping b is passive iff b > K T / 2 + |B|.
+- Energy bookkeeping of the exact integration.
+"""
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+from scipy.signal import cont2discrete
+
+from hapticlib.device import Device, damping_matrix, hbfd
+from hapticlib.displays import PDController
+from hapticlib.environment import Disk, HalfPlane, Scene
+from hapticlib.human import GRASPS, Grasp, Intent
+from hapticlib.simulator import Result, Setup, discrete_plant, mechanical_energy, simulate, stability_verdict
+
+T = 1e-3
+R = 0.005
+
+
+def slot(offset=0.0):
+    """Two walls exactly one O_e diameter apart: O_e is held in x on both sides."""
+    return Scene(objects=(HalfPlane((offset + R, 0), (-1, 0)), HalfPlane((offset - R, 0), (1, 0))), radius=R)
+
+
+def closed_loop_radius(m, b, K, delay):
+    """Largest closed-loop pole radius of the sampled spring K on 1/(s(ms+b)) with a ZOH."""
+    num, den, _ = cont2discrete(([1.0], [m, b, 0.0]), T, method="zoh")
+    num = np.trim_zeros(np.atleast_1d(np.squeeze(num)), "f")
+    char = np.polyadd(np.polymul(den, [1.0, 0.0]) if delay else den, K * num)
+    return np.max(np.abs(np.roots(char)))
+
+
+def critical_stiffness(m, b, delay):
+    lo, hi = 1.0, 1e7
+    for _ in range(200):
+        mid = np.sqrt(lo * hi)
+        lo, hi = (mid, hi) if closed_loop_radius(m, b, mid, delay) < 1 else (lo, mid)
+    return np.sqrt(lo * hi)
+
+
+def gil_critical_stiffness(m, b):
+    """Gil et al. (2004), no delay: K_cr = b (1 - g) / ((1 - g)/a - T g), a = b/m, g = exp(-aT)."""
+    a = b / m
+    g = np.exp(-a * T)
+    return b * (1 - g) / ((1 - g) / a - T * g)
+
+
+def spring_trials(m, b, K_values, delay, duration=20.0):
+    setup = Setup(device=Device([m], [], [], b, T), display="impedance", environment="admittance",
+                  scene=slot(offset=1e-4), duration=duration, delay=delay,
+                  encoder_resolution=0.0, force_resolution=0.0, substeps=1)
+    K = np.asarray(K_values, dtype=float)
+    return simulate(setup, np.c_[K, np.zeros_like(K)], progress=False)
+
+
+def growth(res, b):
+    x = res.channel("x_d")[b]
+    n = x.size // 4
+    return np.abs(x[-n:]).max() / np.abs(x[n:2 * n]).max()
+
+
+@pytest.mark.parametrize("m, b", [(1.0, 1.0), (0.5, 4.0), (2.0, 0.3)])
+def test_gil_critical_stiffness_no_delay(m, b):
+    Kc = critical_stiffness(m, b, delay=False)
+    assert Kc == pytest.approx(gil_critical_stiffness(m, b), rel=1e-6)  # our derivation = theirs
+    res = spring_trials(m, b, [0.99 * Kc, 1.01 * Kc], delay=False)
+    assert growth(res, 0) < 1 < growth(res, 1)  # the simulator's boundary lies within 1 %
+
+
+@pytest.mark.parametrize("m, b", [(1.0, 1.0), (0.5, 4.0)])
+def test_critical_stiffness_with_one_sample_delay(m, b):
+    Kd = critical_stiffness(m, b, delay=True)
+    assert Kd < 0.8 * critical_stiffness(m, b, delay=False)  # the delay costs stiffness
+    res = spring_trials(m, b, [0.99 * Kd, 1.01 * Kd], delay=True)
+    assert growth(res, 0) < 1 < growth(res, 1)
+
+
+def wall_energy(b, K, B, w, cycles=40):
+    """Energy the sampled wall (K, B) gives a 1-mass device with damping b, net of the damper.
+
+    The motion imposed on the handle (by a very stiff grasp) passes through A sin(w t) at the
+    sampling instants and is linear in between: for given samples, that is the motion that
+    dissipates least in b, the worst case behind Colgate & Schenkel's condition.
+    """
+    period = 2 * np.pi / w
+    dur = (cycles + 3) * period
+    t = np.arange(int(np.ceil(dur / T)) + 1) * T
+    A = 1e-3
+    wp = np.c_[t, A * np.sin(w * t), np.zeros_like(t)]
+    stiff = Grasp(0.0, 2e4, 1e9)
+    setup = Setup(device=Device([1.0], [], [], b, T), display="impedance", environment="admittance",
+                  scene=slot(), grasp=stiff, intent=Intent(waypoints=wp), duration=dur,
+                  encoder_resolution=0.0, force_resolution=0.0, substeps=20)
+    res = simulate(setup, [K, B], progress=False)
+    x = res.channel("x_d")[0]
+    F = res.channel("F_d")[0]
+    k0 = int(round(2 * period / T))
+    k1 = k0 + int(round(cycles * period / T))
+    dx = x[k0 + 1:k1 + 1] - x[k0:k1]
+    wall = -np.sum(F[k0:k1] * dx)  # ZOH force times displacement of the device
+    damper = b * np.sum(dx**2) / T  # b v^2 over each linear segment
+    return wall - damper
+
+
+@pytest.mark.parametrize("B, w", [(0.0, 2 * np.pi * 7.0), (0.0, 2 * np.pi * 40.0), (20.0, 0.93 * np.pi / T)])
+def test_colgate_schenkel_passivity(B, w):
+    K = 4e4
+    edge = K * T / 2 + abs(B)
+    cos = np.cos(w * T)
+    # at frequency w the exact condition is b > K T / 2 - B cos(w T); the worst case over w
+    # is Colgate & Schenkel's b > K T / 2 + |B|; we impose w where the two are close.
+    local = K * T / 2 - B * cos
+    assert local == pytest.approx(edge, rel=0.05)
+    assert wall_energy(0.85 * local, K, B, w) > 0  # condition fails: energy flows out of the wall
+    assert wall_energy(1.15 * edge, K, B, w) < 0   # condition holds: the wall and device absorb
+
+
+def test_exact_integration_dissipates_energy_to_rounding():
+    d = hbfd()
+    h = T / 4
+    Ad, Bd = discrete_plant(d, GRASPS["hands_off"], h)
+    rng = np.random.default_rng(5)
+    z = rng.standard_normal((20, 2 * d.n)) * np.r_[np.full(d.n, 1e-4), np.full(d.n, 1e-2)]
+    E = [mechanical_energy(d, z)]
+    for _ in range(400):
+        z = z @ Ad.T
+        E.append(mechanical_energy(d, z))
+    E = np.array(E)
+    assert np.all(np.diff(E, axis=0) <= 1e-13 * E[0])
+    # energy balance over one step: E(h) - E(0) = -integral of v^T B v, by Van Loan's method
+    n = d.n
+    M = np.diag(d.masses)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, np.eye(n)) @ (np.zeros((n, n)) + _K(d)),
+                                                 -np.linalg.solve(M, damping_matrix(d))]])
+    Q = np.zeros((2 * n, 2 * n))
+    Q[n:, n:] = damping_matrix(d)
+    big = np.block([[-A.T, Q], [np.zeros_like(A), A]]) * h
+    E2 = expm(big)
+    W = E2[2 * n:, 2 * n:].T @ E2[:2 * n, 2 * n:]
+    z0 = rng.standard_normal(2 * d.n)
+    dE = mechanical_energy(d, Ad @ z0) - mechanical_energy(d, z0)
+    assert dE == pytest.approx(-(z0 @ W @ z0), rel=1e-9)
+
+
+def _K(d):
+    from hapticlib.device import stiffness_matrix
+
+    return stiffness_matrix(d)
+
+
+def test_verdict_separates_a_limit_cycle_from_an_instability():
+    # a quantization limit cycle of 2 encoder counts is stable; a growing 1 mm oscillation is not
+    setup = Setup(device=hbfd(), display="impedance", environment="impedance", duration=2.0)
+    t = np.arange(setup.n_steps) * T
+    log = np.zeros((2, t.size, 16))
+    q = setup.encoder_resolution
+    log[0, :, 0] = 2 * q * np.sign(np.sin(2 * np.pi * 37 * t)) / 2
+    log[1, :, 0] = 1e-4 * np.exp(t) * np.sin(2 * np.pi * 120 * t)
+    res = Result(setup=setup, gains=np.array([[1.0, 1.0]] * 2), t=t, log=log, final_state=None)
+    v = stability_verdict(res)
+    assert v[0].stable and not v[1].stable
+    assert v[1].growth > 1
+
+
+def worst_case_impedance(delay, b4=5.0, env="impedance"):
+    intent = Intent(waypoints=((0, 0, 0), (0.2, 0.002, 0), (0.5, 0.002, 0)), release_time=0.5)
+    return Setup(device=hbfd(b4), display="impedance", environment=env, scene=slot(), grasp=GRASPS["loose"],
+                 intent=intent, duration=3.0, delay=delay)
+
+
+@pytest.mark.parametrize("env", ["impedance", "admittance"])
+def test_worst_case_impedance_display(env):
+    # rigid constraint, operator releases the handle: a soft coupling settles, a stiff one with
+    # the implementation delay oscillates
+    res = simulate(worst_case_impedance(delay=True, env=env), [[30e3, 100.0], [250e3, 100.0]], progress=False)
+    v = stability_verdict(res, after=0.5)
+    assert v[0].stable and not v[1].stable
+
+
+def test_the_four_architectures_run_and_free_motion_follows_the_hand():
+    push = Intent(waypoints=((0, 0, 0), (1.0, 0.01, 0.005)))
+    for display, gains, ctrl in (("impedance", [50e3, 100.0], None), ("admittance", [8.0, 400.0], PDController(50e3, 100.0))):
+        for env in ("impedance", "admittance"):
+            s = Setup(device=hbfd(), display=display, environment=env, scene=Scene(objects=(Disk((0.1, 0.1), 0.02),), radius=R),
+                      grasp=GRASPS["rigid"], intent=push, duration=1.5, controller=ctrl, coulomb=1.0)
+            res = simulate(s, gains, progress=False)
+            xh, yh = res.channel("x_h")[0, -1], res.channel("x_h", "y")[0, -1]
+            assert abs(xh - 0.01) < 2e-3 and abs(yh - 0.005) < 2e-3, (display, env, xh, yh)
+            assert np.all(np.isfinite(res.log))
+
+
+def test_batch_equals_single_runs():
+    s = worst_case_impedance(delay=False)
+    gains = np.array([[40e3, 80.0], [90e3, 150.0]])
+    batch = simulate(s, gains, progress=False).log
+    for i, g in enumerate(gains):
+        np.testing.assert_array_equal(simulate(s, g, progress=False).log[0], batch[i])
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(display="frob"), "display"),
+        (dict(environment="x"), "environment"),
+        (dict(display="admittance"), "controller"),
+        (dict(duration=-1.0), "duration"),
+        (dict(coulomb=float("nan")), "coulomb"),
+        (dict(substeps=0), "substeps"),
+        (dict(start=(0.0,)), "start"),
+    ],
+)
+def test_bad_setups(kwargs, match):
+    base = dict(device=hbfd(), display="impedance", environment="impedance")
+    base.update(kwargs)
+    with pytest.raises(ValueError, match=match):
+        Setup(**base)
+
+
+def test_bad_gains():
+    s = Setup(device=hbfd(), display="impedance", environment="impedance", duration=0.1)
+    with pytest.raises(ValueError, match="shape"):
+        simulate(s, np.zeros((2, 3)), progress=False)
+    with pytest.raises(ValueError, match="both be zero"):
+        simulate(s, [0.0, 0.0], progress=False)
+    with pytest.raises(ValueError, match="finite"):
+        simulate(s, [np.nan, 1.0], progress=False)
