@@ -123,9 +123,12 @@ class _Stateful:
         self.T = _gain("sample_time", sample_time, allow_zero=False, unit="s")
         self.state = 0.0
 
-    def reset(self, state: float = 0.0) -> None:
-        """Set the internal state (spring deflection in m, or coupling momentum in N·s)."""
-        self.state = float(state)
+    def reset(self, state=0.0) -> None:
+        """Set the internal state (spring deflection in m, or coupling momentum in N·s).
+
+        A scalar, or an array to run several axes or trials at once: ``step`` is elementwise.
+        """
+        self.state = np.array(state, dtype=float) if np.ndim(state) else float(state)
 
 
 class ImpedanceCouplingImplementation(_Stateful):

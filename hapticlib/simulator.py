@@ -210,7 +210,7 @@ def _quant(x, q):
 @njit(cache=True)
 def _interp(t, times, pos, axis):
     n = times.shape[0]
-    if t <= times[0]:
+    if t < times[0]:
         return pos[0, axis], 0.0
     for i in range(n - 1):
         if t < times[i + 1]:

@@ -8,6 +8,9 @@
 - Energy bookkeeping of the exact integration.
 """
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy.linalg import expm
@@ -18,6 +21,8 @@ from hapticlib.displays import PDController
 from hapticlib.environment import Disk, HalfPlane, Scene
 from hapticlib.human import GRASPS, Grasp, Intent
 from hapticlib.simulator import Result, Setup, discrete_plant, mechanical_energy, simulate, stability_verdict
+
+sys.path.insert(0, str(Path(__file__).parent))
 
 T = 1e-3
 R = 0.005
@@ -230,3 +235,20 @@ def test_bad_gains():
         simulate(s, [0.0, 0.0], progress=False)
     with pytest.raises(ValueError, match="finite"):
         simulate(s, [np.nan, 1.0], progress=False)
+
+
+def test_kernel_reproduces_the_python_coupling_objects():
+    # The compiled loop runs the arithmetic of hapticlib.couplings: a plain-Python loop built
+    # on ImpedanceCouplingImplementation gives the same trajectory.
+    from reference_loop import reference_run
+
+    intent = Intent(waypoints=((0, 0, 0), (0.3, 0.003, 0.002), (0.6, 0.003, 0.002)))
+    s = Setup(device=hbfd(), display="impedance", environment="admittance", scene=slot(), grasp=GRASPS["loose"],
+              intent=intent, duration=0.6, substeps=2)
+    ref = reference_run(s, 50e3, 100.0)
+    res = simulate(s, [50e3, 100.0], progress=False)
+    for i, name in enumerate(("x_d", "F_d", "x_e")):
+        for a, axis in enumerate("xy"):
+            got = res.channel(name, axis)[0]
+            np.testing.assert_allclose(got, ref[:, a, i], rtol=1e-9, atol=1e-9 * np.abs(ref[:, a, i]).max() + 1e-15)
+    assert np.abs(res.channel("F_d")[0]).max() > 1.0  # the run did push on the wall

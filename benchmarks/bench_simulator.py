@@ -1,0 +1,76 @@
+"""Speed of the simulator (issue: 10 s trial >= 200x real time; 50 gains x 5 s sweep < 10 s).
+
+Run on demand from the repository root: ``python benchmarks/bench_simulator.py``.
+
+Baseline, in the same process: the plain-Python reference loop of ``tests/reference_loop.py``
+(the same physics built from the step-by-step coupling object and numpy), timed on a shorter
+run and scaled per sample. The compiled kernel is timed after one warm-up call (numba
+compiles it once per machine and caches it).
+"""
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))
+
+from hapticlib.device import hbfd  # noqa: E402
+from hapticlib.environment import HalfPlane, Scene  # noqa: E402
+from hapticlib.human import GRASPS, Intent  # noqa: E402
+from hapticlib.simulator import Setup, simulate, stability_verdict  # noqa: E402
+from reference_loop import reference_run  # noqa: E402
+
+R = 0.005
+SLOT = Scene(objects=(HalfPlane((R, 0), (-1, 0)), HalfPlane((-R, 0), (1, 0))), radius=R)
+
+
+def setup(duration, **kw):
+    base = dict(device=hbfd(1.2), display="impedance", environment="admittance", scene=SLOT, grasp=GRASPS["loose"],
+                intent=Intent(waypoints=((0, 0, 0), (0.2, 0.002, 0), (0.5, 0.002, 0))), duration=duration, substeps=4)
+    base.update(kw)
+    return Setup(**base)
+
+
+def best(f, repeat=3):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        f()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def main():
+    t0 = time.perf_counter()
+    simulate(setup(0.1), [50e3, 100.0], progress=False)  # compile (or load the cache)
+    compile_s = time.perf_counter() - t0
+
+    s10 = setup(10.0)
+    t_trial = best(lambda: simulate(s10, [50e3, 100.0], progress=False))
+    s_ref = setup(1.0)
+    t_ref = best(lambda: reference_run(s_ref, 50e3, 100.0), repeat=1) * (s10.n_steps / s_ref.n_steps)
+
+    s5 = setup(5.0, delay=True, coulomb=1.0, intent=Intent(waypoints=((0, 0, 0), (0.2, 0.002, 0), (0.5, 0.002, 0)), release_time=0.5))
+    gains = np.c_[np.linspace(10e3, 200e3, 50), np.full(50, 100.0)]
+    t_sweep = best(lambda: stability_verdict(simulate(s5, gains, progress=False), after=0.5), repeat=2)
+    t_sweep_ref = 50 * t_ref / 2  # 50 trials of 5 s with the reference loop, per-sample scaling
+
+    rows = [
+        ("10 s HBFD trial, 4 sub-steps", t_trial, t_ref),
+        ("50 gains x 5 s sweep + verdicts", t_sweep, t_sweep_ref),
+    ]
+    print(f"numba compile or cache load: {compile_s:.2f} s (once per process)")
+    print(f"{'run':34s} {'hapticlib (s)':>14s} {'reference (s)':>14s} {'speed-up':>9s}")
+    for name, t, ref in rows:
+        print(f"{name:34s} {t:14.4f} {ref:14.2f} {ref / t:8.0f}x")
+    rt = 10.0 / t_trial
+    print(f"10 s trial: {rt:.0f}x faster than real time (target >= 200x): {'yes' if rt >= 200 else 'NO'}")
+    print(f"sweep of 50 x 5 s: {t_sweep:.3f} s (target < 10 s): {'yes' if t_sweep < 10 else 'NO'}")
+    return 0 if rt >= 200 and t_sweep < 10 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
