@@ -512,12 +512,14 @@ class Verdict:
 
 
 def stability_verdict(result: Result, *, after: float = 0.0, window: float = 0.5, counts: float = 20.0,
-                      channel: str = "x_h"):
+                      channel: str = "x_h", smooth: float = 0.05):
     """Classify each trial as stable or unstable from its logged signals.
 
-    The oscillation amplitude is the peak-to-peak of ``channel`` (true handle position by
-    default, both axes, after removing each window's straight-line trend) over the last
-    ``window`` seconds of the run. A trial is **unstable** if that amplitude exceeds
+    The oscillation is ``channel`` (true handle position by default, both axes) minus its
+    centred moving average over ``smooth`` seconds (50 ms: slow motion of the hand, drift and
+    stick–slip creep are not oscillation; an instability of the coupled loop, at tens of Hz
+    and above, passes). Its amplitude is the peak-to-peak over the last ``window`` seconds of
+    the run. A trial is **unstable** if that amplitude exceeds
     ``threshold = counts × encoder resolution`` (default 20 counts = 0.3 mm on the HBFD).
     Quantization alone drives the sampled loop into limit cycles of a few encoder counts at
     most, so a sustained oscillation above 20 counts at the end of the run, long after the
@@ -535,19 +537,23 @@ def stability_verdict(result: Result, *, after: float = 0.0, window: float = 0.5
         raise ValueError(f"the run is too short for the verdict: need {(k_after + 2 * nwin) * T:g} s after start, have {N * T:g} s")
     q = s.encoder_resolution if s.encoder_resolution > 0 else HBFD_ENCODER_RESOLUTION
     thr = counts * q
-    out = []
+    ns = max(1, int(round(smooth / T))) | 1  # odd length, centred
+    kernel = np.ones(ns) / ns
 
     def amp(seg):
-        tt = np.arange(seg.shape[-1])
-        A = np.vstack([tt, np.ones_like(tt)]).T
-        coef, *_ = np.linalg.lstsq(A, seg.T, rcond=None)
-        res = seg - (A @ coef).T
-        return float(np.max(res.max(axis=-1) - res.min(axis=-1)))
+        out = 0.0
+        for row in seg:
+            with np.errstate(all="ignore"):
+                hp = row[ns // 2: row.size - ns // 2] - np.convolve(row, kernel, mode="valid")
+            out = max(out, float(np.max(hp) - np.min(hp)) if np.all(np.isfinite(hp)) else math.inf)
+        return out
 
+    pad = ns // 2
+    out = []
     for b in range(result.log.shape[0]):
         sig = np.stack([result.channel(channel, "x")[b], result.channel(channel, "y")[b]])
-        late = amp(sig[:, N - nwin:])
-        early = amp(sig[:, k_after:k_after + nwin])
+        late = amp(sig[:, N - nwin - 2 * pad:])
+        early = amp(sig[:, k_after:k_after + nwin + 2 * pad])
         growth = late / early if early > 0 else (math.inf if late > 0 else 1.0)
         out.append(Verdict(stable=bool(late <= thr), amplitude=late, threshold=thr, growth=growth))
     return out
