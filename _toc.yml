@@ -4,4 +4,5 @@ chapters:
   - file: book/model
   - file: book/impedance
   - file: book/admittance
+  - file: book/experiments
   - file: book/references

@@ -6,9 +6,12 @@
     python -m hapticlib zwidth impedance DEVICE.toml --kc 50e3 --bc 100 [--wmin 1] [--json]
     python -m hapticlib design admittance DEVICE.toml --kp 50e3 --kd 100 --ratio 50 [--wmin 1] [--json]
     python -m hapticlib zwidth admittance DEVICE.toml --kp 50e3 --kd 100 --mc 8 --bc 400 [--wmin 1] [--json]
+    python -m hapticlib simulate SCENARIO.toml --out LOG.csv [--json]
+    python -m hapticlib experiments regenerate [--check] [--data DIR] [--only NAME ...]
 
-Bad input (a device-file error, a negative or non-finite option, a missing option) prints one
-line on stderr and exits with status 2, never a traceback. ``--json`` prints one JSON object.
+Bad input (a device-file or scenario-file error, a negative or non-finite option, a missing
+option) prints one line on stderr and exits with status 2, never a traceback, and writes no
+file. ``--json`` prints one JSON object.
 """
 
 from __future__ import annotations
@@ -16,11 +19,14 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
+from pathlib import Path
 
 from . import __version__
 from .couplings import MassDamperCoupling, SpringDamperCoupling
 from .devicefile import load_device
+from .experiments import EXPERIMENTS, regenerate
 from .displays import (
     PDController,
     admittance_report,
@@ -28,8 +34,12 @@ from .displays import (
     design_impedance,
     impedance_report,
 )
+from .scenario import load_scenario, write_log_csv
 
 EXIT_USAGE = 2
+EXIT_DIFFERS = 1
+DEFAULT_DATA = Path(__file__).resolve().parents[1] / "data"
+DEFAULT_DATA_NAME = "data/ of this repository"
 MAX_GRID = 1_000_000  # grid points: a (n, 4, 4) complex solve stays well under a GB
 
 
@@ -129,10 +139,86 @@ def build_parser() -> argparse.ArgumentParser:
     za.add_argument("--kd", type=_number("--kd", "N*s/m", allow_zero=True), required=True, help="PD derivative gain k_d in N*s/m")
     za.add_argument("--mc", type=_number("--mc", "kg", allow_zero=False), required=True, help="coupling mass m_c in kg")
     za.add_argument("--bc", type=_number("--bc", "N*s/m", allow_zero=False), required=True, help="coupling damping b_c in N*s/m")
+
+    sim = verbs.add_parser("simulate", help="simulate one trial of a scenario file, write its log, judge stability",
+                           description="Simulate one trial of the sampled-data haptic simulation described by a "
+                           "scenario file (device file, display and environment, coupling gains k_c (N/m) and b_c "
+                           "(N*s/m) or m_c (kg) and b_c, PD loop k_p (N/m), k_d (N*s/m), human grasp and hand "
+                           "set-point waypoints [t (s), x (m), y (m)], scene; see data/scenarios/ and "
+                           "hapticlib.scenario). Writes the log as CSV, one row a sample: t_s, then per channel "
+                           "and axis positions in m, velocities in m/s, forces in N (the column names carry the "
+                           "units). Prints the stability verdict: the peak-to-peak oscillation of the handle "
+                           "over the last verdict window, in mm, against 20 encoder counts, and its growth since "
+                           "the window after the event.")
+    sim.add_argument("scenario", metavar="SCENARIO.toml", help="scenario file (see data/scenarios/)")
+    sim.add_argument("--out", metavar="LOG.csv", required=True,
+                     help="CSV log to write (replaced atomically: a failing run leaves an existing file as it was)")
+    sim.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
+
+    exp = verbs.add_parser("experiments", help="regenerate or check the simulated experiment logs in data/",
+                           description="The experiments of section VI on the simulated stand-in for the HBFD "
+                           "(hapticlib.experiments).")
+    ekinds = exp.add_subparsers(dest="action", metavar="ACTION", parser_class=_Parser)
+    ekinds.required = True
+    reg = ekinds.add_parser("regenerate", help="rewrite every log (or --check them) from code",
+                            description="Recompute every experiment log (CSV with SI units in the column names, "
+                            "JSON sidecar, data/MANIFEST.json with sha256 checksums). With --check nothing is "
+                            "written: the fresh bytes are compared with the stored files, and the command exits "
+                            "with status 1 naming every file that differs.")
+    reg.add_argument("--check", action="store_true", help="compare instead of writing; exit 1 if any file differs")
+    reg.add_argument("--data", metavar="DIR", default=str(DEFAULT_DATA), help=f"the data folder (default {DEFAULT_DATA_NAME})")
+    reg.add_argument("--only", metavar="NAME", nargs="+", choices=list(EXPERIMENTS),
+                     help=f"only these experiments ({', '.join(EXPERIMENTS)}); the manifest is then left alone")
     return parser
 
 
+def _simulate(args) -> tuple[dict, str]:
+    scenario = load_scenario(args.scenario)
+    out = args.out
+    if out == "" or os.path.isdir(out):
+        raise UsageError(f"--out {out!r}: is a directory or empty, expected the path of a CSV file")
+    parent = os.path.dirname(os.path.abspath(out))
+    if not os.path.isdir(parent):
+        raise UsageError(f"--out {out!r}: no such directory {parent!r}")
+    if os.path.exists(out) and os.path.samefile(out, args.scenario):
+        raise UsageError(f"--out {out!r} is the scenario file itself")
+    s = scenario.setup
+    result, v = scenario.run(progress=None)
+    write_log_csv(result, out)
+    names = ("k_c", "b_c") if s.display == "impedance" else ("m_c", "b_c")
+    units = ("N/m", "N*s/m") if s.display == "impedance" else ("kg", "N*s/m")
+    samples = result.log.shape[1]
+    info = {"scenario": scenario.name, "stable": v.stable, "amplitude": v.amplitude, "threshold": v.threshold,
+            "growth": v.growth, "samples": samples, "out": out, "display": s.display, "environment": s.environment,
+            **dict(zip(names, scenario.gains)), "duration": s.duration, "after": scenario.verdict_after,
+            "window": scenario.verdict_window}
+    gains = ", ".join(f"{n} = {g:g} {u}" for n, g, u in zip(names, scenario.gains, units))
+    growth = f"x{v.growth:.3g}" if math.isfinite(v.growth) else "unbounded"
+    text = (f"{scenario.name}\n"
+            f"{s.display} display, {s.environment} environment, {gains}, delay {'on' if s.delay else 'off'}: "
+            f"{samples} samples ({s.duration:g} s) written to {out}\n"
+            f"{'stable' if v.stable else 'UNSTABLE'}: oscillation {v.amplitude * 1e3:.4g} mm peak-to-peak over the last "
+            f"{scenario.verdict_window:g} s, threshold {v.threshold * 1e3:.4g} mm; growth {growth} since the window "
+            f"after {scenario.verdict_after:g} s")
+    return info, text
+
+
+def _experiments(args) -> tuple[dict, str, int]:
+    data = Path(args.data)
+    if not data.is_dir():
+        raise UsageError(f"--data {args.data!r}: no such directory, expected the data/ folder of the book")
+    files = regenerate(data, check=args.check, names=args.only, progress=None)
+    if args.check:
+        status = EXIT_DIFFERS if files else 0
+        text = ("all logs match a fresh computation" if not files else
+                "these files differ from a fresh computation: " + ", ".join(files))
+        return {"check": True, "differ": files}, text, status
+    return {"check": False, "written": files}, f"wrote {len(files)} files under {data}", 0
+
+
 def _run(args) -> tuple[dict, str]:
+    if args.verb == "simulate":
+        return _simulate(args)
     device = load_device(args.device)
     common = {"device": device.name, "wmin": args.wmin, "n": args.n}
     if args.verb == "design" and args.display == "impedance":
@@ -176,18 +262,22 @@ def _run(args) -> tuple[dict, str]:
 
 def main(argv=None) -> int:
     parser = build_parser()
+    status = 0
     try:
         args = parser.parse_args(argv)
-        out, text = _run(args)
+        if args.verb == "experiments":
+            out, text, status = _experiments(args)
+        else:
+            out, text = _run(args)
     except (ValueError, OSError, ArithmeticError) as exc:
         message = " ".join(str(exc).split())
         print(f"error: {message}", file=sys.stderr)
         return EXIT_USAGE
-    if args.json:
+    if getattr(args, "json", False):
         print(json.dumps({k: (v if _finite(v) else None) for k, v in out.items()}, allow_nan=False))
     else:
-        print(text)
-    return 0
+        print(text, file=sys.stderr if status else sys.stdout)
+    return status
 
 
 def _finite(v) -> bool:

@@ -509,6 +509,7 @@ class Verdict:
     amplitude: float
     threshold: float
     growth: float
+    early: float = 0.0
 
 
 def stability_verdict(result: Result, *, after: float = 0.0, window: float = 0.5, counts: float = 20.0,
@@ -533,11 +534,13 @@ def stability_verdict(result: Result, *, after: float = 0.0, window: float = 0.5
     nwin = max(2, int(round(window / T)))
     k_after = int(round(after / T))
     N = result.log.shape[1]
-    if k_after + 2 * nwin > N:
-        raise ValueError(f"the run is too short for the verdict: need {(k_after + 2 * nwin) * T:g} s after start, have {N * T:g} s")
+    ns = max(1, int(round(smooth / T))) | 1  # odd length, centred
+    need = k_after + 2 * nwin + 2 * (ns // 2)
+    if need > N:
+        raise ValueError(f"the run is too short for the verdict: it needs {need * T:g} s (event, two windows and the "
+                         f"smoothing), the run has {N * T:g} s")
     q = s.encoder_resolution if s.encoder_resolution > 0 else HBFD_ENCODER_RESOLUTION
     thr = counts * q
-    ns = max(1, int(round(smooth / T))) | 1  # odd length, centred
     kernel = np.ones(ns) / ns
 
     def amp(seg):
@@ -555,5 +558,5 @@ def stability_verdict(result: Result, *, after: float = 0.0, window: float = 0.5
         late = amp(sig[:, N - nwin - 2 * pad:])
         early = amp(sig[:, k_after:k_after + nwin + 2 * pad])
         growth = late / early if early > 0 else (math.inf if late > 0 else 1.0)
-        out.append(Verdict(stable=bool(late <= thr), amplitude=late, threshold=thr, growth=growth))
+        out.append(Verdict(stable=bool(late <= thr), amplitude=late, threshold=thr, growth=growth, early=early))
     return out

@@ -252,3 +252,10 @@ def test_kernel_reproduces_the_python_coupling_objects():
             got = res.channel(name, axis)[0]
             np.testing.assert_allclose(got, ref[:, a, i], rtol=1e-9, atol=1e-9 * np.abs(ref[:, a, i]).max() + 1e-15)
     assert np.abs(res.channel("F_d")[0]).max() > 1.0  # the run did push on the wall
+
+
+def test_verdict_needs_room_for_its_windows():
+    s = Setup(device=hbfd(), display="impedance", environment="impedance", duration=1.0)
+    res = simulate(s, [50e3, 100.0], progress=False)
+    with pytest.raises(ValueError, match="too short"):
+        stability_verdict(res, after=0.96, window=0.02)

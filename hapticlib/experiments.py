@@ -1,0 +1,475 @@
+"""The experiments of section VI, run on a simulated stand-in for the HBFD, and their logs.
+
+**The stand-in.** The paper's experiments ran on the real HBFD. Ours run on
+:mod:`hapticlib.simulator` with a "true" device that differs from the nominal design model
+exactly in the ways the paper names as causes of the mismatch between its numbers and its
+experiments (section VI), with values fixed here before any result was seen and not tuned:
+
+* rigid-body damping ``b4 = 1.2 N·s/m``, the paper's hindsight value, against the design
+  model's nominal 5.0 N·s/m;
+* Coulomb friction of ``1.0 N`` at the actuator mass (the paper says Coulomb friction is
+  present but gives no value; 1 N is 1 % of the HBFD's 100 N continuous force, an assumption);
+* encoder quantization 0.015 mm with first-difference velocity, load-cell quantization
+  0.05 N (section V);
+* the one-sample implementation delay of explicit (sequential) integration (section VI);
+* a finite human grasp (:mod:`hapticlib.human` presets).
+
+**Experiments** (each a set of logs under ``data/experiments``):
+
+* impedance display, worst case (rigid slot that keeps ``O_e`` engaged, a firm push, then the
+  operator releases the handle), penalty and constraint environments: a sweep of
+  ``k_c`` at ``b_c = 100 N·s/m`` and traces of ``k_c1 = 110`` and ``k_c2 = 50 kN/m``;
+* admittance display, worst case (rigid grasp, free motion), both environments: a sweep along
+  ``b_c/m_c = 50 1/s`` and traces of ``(31 kg, 1550)``, ``(8 kg, 400)`` and an unstable pair;
+  the smallest stable pair for each grasp preset;
+* stability maps over ``(k_c, b_c)`` and ``(m_c, b_c)``;
+* the causes of the gap: every combination of the four differences above switched on or off,
+  and the results versus the assumed Coulomb friction;
+* exploration runs on a 2-D scene for each of the four architectures.
+
+``python -m hapticlib experiments regenerate`` rewrites every log; ``--check`` recomputes them
+and compares the bytes with the stored files.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .device import Device, hbfd
+from .displays import PDController
+from .environment import ConvexPolygon, Disk, HalfPlane, Scene
+from .human import GRASPS, Grasp, Intent
+from .logs import csv_bytes, json_bytes, sha256
+from .simulator import CHANNELS, Setup, simulate, stability_verdict
+
+__all__ = [
+    "TRUE_GROUND_DAMPING",
+    "COULOMB",
+    "SEED",
+    "true_device",
+    "design_device",
+    "impedance_worst_case",
+    "admittance_worst_case",
+    "KC_SWEEP",
+    "MC_SWEEP",
+    "largest_stable",
+    "smallest_stable",
+    "EXPERIMENTS",
+    "build",
+    "regenerate",
+    "describe_setup",
+]
+
+TRUE_GROUND_DAMPING = 1.2  # N·s/m, the paper's hindsight b4
+COULOMB = 1.0  # N at the actuator mass: an assumption (the paper gives no value)
+SEED = 1998
+RADIUS = 0.005  # m, O_e
+B_C_IMPEDANCE = 100.0  # N·s/m, both of the paper's impedance couplings
+RATIO = 50.0  # 1/s, b_c/m_c of both of the paper's admittance couplings
+PD = PDController(50e3, 100.0)
+KC_SWEEP = np.arange(10e3, 400e3 + 1.0, 5e3)  # N/m
+MC_SWEEP = np.arange(0.5, 20.0 + 1e-9, 0.5)  # kg
+FRICTION_LEVELS = (0.0, 0.05, 0.1, 0.2, 0.5, 1.0)  # N
+DURATION = 3.0  # s
+EVENT = 0.5  # s: release (impedance) or end of the push (admittance)
+
+
+def true_device() -> Device:
+    """The simulated HBFD: the paper's model with its hindsight rigid-body damping."""
+    return hbfd(ground_damping=TRUE_GROUND_DAMPING).replace(name="HBFD stand-in (b4 = 1.2 N·s/m)")
+
+
+def design_device() -> Device:
+    """The nominal design model of section V (b4 = 5.0 N·s/m)."""
+    return hbfd()
+
+
+def slot_scene() -> Scene:
+    """A rigid slot exactly one ``O_e`` diameter wide: the object stays engaged after release."""
+    return Scene(objects=(HalfPlane((RADIUS, 0.0), (-1.0, 0.0)), HalfPlane((-RADIUS, 0.0), (1.0, 0.0))), radius=RADIUS)
+
+
+def free_scene() -> Scene:
+    """Objects far from the hand's path: free motion."""
+    return Scene(objects=(Disk((0.15, 0.15), 0.02),), radius=RADIUS)
+
+
+def impedance_worst_case(environment: str, **changes) -> Setup:
+    """Rigid constraint, a firm push into the slot, release at 0.5 s (section VI).
+
+    The operator presses with the ``rigid`` grasp (a set-point 2 mm into the wall: about 6 N)
+    and lets go: hands-off, with the object still engaged in the slot.
+    """
+    base = dict(device=true_device(), display="impedance", environment=environment, scene=slot_scene(),
+                grasp=GRASPS["rigid"], after_release=GRASPS["hands_off"],
+                intent=Intent(waypoints=((0.0, 0.0, 0.0), (0.2, 0.002, 0.0)), release_time=EVENT),
+                duration=DURATION, delay=True, coulomb=COULOMB, seed=SEED)
+    base.update(changes)
+    return Setup(**base)
+
+
+def admittance_worst_case(environment: str, **changes) -> Setup:
+    """Rigid grasp, free motion: a 5 mm push over 0.3 s, then hold (section VI)."""
+    base = dict(device=true_device(), display="admittance", environment=environment, scene=free_scene(),
+                grasp=GRASPS["rigid"], intent=Intent(waypoints=((0.0, 0.0, 0.0), (0.3, 0.005, 0.0))),
+                duration=DURATION, controller=PD, delay=True, coulomb=COULOMB, seed=SEED)
+    base.update(changes)
+    return Setup(**base)
+
+
+def largest_stable(values, stable) -> float:
+    """Largest swept value below the first unstable one (``nan`` if the first is unstable)."""
+    stable = np.asarray(stable, dtype=bool)
+    if stable.all():
+        return float(values[-1])
+    i = int(np.argmin(stable))
+    return float(values[i - 1]) if i > 0 else math.nan
+
+
+def smallest_stable(values, stable) -> float:
+    """Smallest swept value above the last unstable one (``nan`` if the last is unstable)."""
+    stable = np.asarray(stable, dtype=bool)
+    if stable.all():
+        return float(values[0])
+    i = len(stable) - 1 - int(np.argmin(stable[::-1]))
+    return float(values[i + 1]) if i + 1 < len(values) else math.nan
+
+
+# ----------------------------------------------------------------------------------------------
+# Provenance
+# ----------------------------------------------------------------------------------------------
+
+
+def _jsonable(x):
+    if dataclasses.is_dataclass(x):
+        d = {"type": type(x).__name__}
+        d.update({f.name: _jsonable(getattr(x, f.name)) for f in dataclasses.fields(x)})
+        return d
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, (np.floating, float)):
+        return float(x) if math.isfinite(x) else None
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    return x
+
+
+def describe_setup(setup: Setup) -> dict:
+    """Every parameter of a simulation set-up, as plain JSON types."""
+    return _jsonable(setup)
+
+
+# ----------------------------------------------------------------------------------------------
+# The experiments: each returns {file name: (columns, rows, description, setup or None, extra)}
+# ----------------------------------------------------------------------------------------------
+
+TRACE_CHANNELS = [c[0] for c in CHANNELS]
+
+
+def _trace(result, b, t0, t1, axes=("x",)):
+    T = result.setup.device.sample_time
+    k0, k1 = int(round(t0 / T)), int(round(t1 / T))
+    cols = ["t_s"]
+    data = [result.t[k0:k1]]
+    for name, unit, _ in CHANNELS:
+        for ax in axes:
+            cols.append(f"{name}_{ax}_{unit.replace('/', 'per')}")
+            data.append(result.channel(name, ax)[b, k0:k1])
+    return cols, np.column_stack(data)
+
+
+def _amp(v) -> float:
+    """Amplitude rounded to the nanometre: below that it is rounding noise, which differs from
+    one floating-point library to the next and would make the files machine-dependent."""
+    return float(np.round(v.amplitude * 1e9) / 1e9) if math.isfinite(v.amplitude) else math.inf
+
+
+def _growth(v) -> float:
+    """Growth ratio, only where both amplitudes are above a nanometre (else nan), 4 digits."""
+    if v.early < 1e-9 or v.amplitude < 1e-9 or not math.isfinite(v.growth):
+        return math.nan
+    return float(f"{v.growth:.4g}")
+
+
+def _sweep_rows(result, verdicts, first, second):
+    rows = [[g[0], g[1], float(v.stable), _amp(v), _growth(v)] for g, v in zip(result.gains, verdicts)]
+    return [first, second, "stable", "amplitude_m", "growth"], np.array(rows, dtype=float)
+
+
+def exp_impedance():
+    out = {}
+    for env, tag in (("impedance", "penalty"), ("admittance", "constraint")):
+        s = impedance_worst_case(env)
+        res = simulate(s, np.c_[KC_SWEEP, np.full(KC_SWEEP.size, B_C_IMPEDANCE)], progress=False)
+        v = stability_verdict(res, after=EVENT)
+        cols, rows = _sweep_rows(res, v, "k_c_Npm", "b_c_Nspm")
+        out[f"impedance_sweep_{tag}.csv"] = (cols, rows, f"impedance display, worst case, {env} environment: "
+                                             f"sweep of k_c at b_c = {B_C_IMPEDANCE:g} N*s/m, one row per trial", s, {})
+        tr = simulate(s, [[110e3, B_C_IMPEDANCE], [50e3, B_C_IMPEDANCE]], progress=False)
+        for b, kc in ((0, 110), (1, 50)):
+            cols, rows = _trace(tr, b, 0.3, 1.5)
+            out[f"impedance_trace_{tag}_kc{kc}.csv"] = (
+                cols, rows, f"impedance display, worst case, {env} environment, k_c = {kc} kN/m, b_c = 100 N*s/m: "
+                "x-axis signals from 0.3 s to 1.5 s (release at 0.5 s), every sample; the y axis stays at rest",
+                s, {"gains": [kc * 1e3, B_C_IMPEDANCE]})
+    return out
+
+
+def exp_admittance():
+    out = {}
+    for env, tag in (("impedance", "penalty"), ("admittance", "constraint")):
+        s = admittance_worst_case(env)
+        res = simulate(s, np.c_[MC_SWEEP, RATIO * MC_SWEEP], progress=False)
+        v = stability_verdict(res, after=EVENT)
+        cols, rows = _sweep_rows(res, v, "m_c_kg", "b_c_Nspm")
+        out[f"admittance_sweep_{tag}.csv"] = (cols, rows, f"admittance display, worst case, {env} environment: "
+                                              f"sweep of m_c along b_c/m_c = {RATIO:g} 1/s, one row per trial", s, {})
+        tr = simulate(s, [[31.0, 1550.0], [8.0, 400.0], [4.0, 200.0]], progress=False)
+        for b, mc in ((0, 31), (1, 8), (2, 4)):
+            cols, rows = _trace(tr, b, 0.0, 1.2)
+            out[f"admittance_trace_{tag}_mc{mc}.csv"] = (
+                cols, rows, f"admittance display, worst case, {env} environment, m_c = {mc} kg, b_c = {RATIO * mc:g} N*s/m: "
+                "x-axis signals from 0 to 1.2 s, every sample", s, {"gains": [float(mc), RATIO * mc]})
+    grasps = [("loose", GRASPS["loose"]), ("rigid", GRASPS["rigid"]),
+              ("rigid_x3", Grasp(GRASPS["rigid"].mass, 3 * GRASPS["rigid"].damping, 3 * GRASPS["rigid"].stiffness, "rigid_x3")),
+              ("rigid_x10", Grasp(GRASPS["rigid"].mass, 10 * GRASPS["rigid"].damping, 10 * GRASPS["rigid"].stiffness, "rigid_x10"))]
+    rows = []
+    for i, (name, g) in enumerate(grasps):
+        for j, env in enumerate(("impedance", "admittance")):
+            s = admittance_worst_case(env, grasp=g)
+            v = stability_verdict(simulate(s, np.c_[MC_SWEEP, RATIO * MC_SWEEP], progress=False), after=EVENT)
+            rows.append([i, j, g.mass, g.damping, g.stiffness, smallest_stable(MC_SWEEP, [x.stable for x in v])])
+    out["admittance_grasp.csv"] = (
+        ["grasp_index", "environment_index", "grasp_mass_kg", "grasp_damping_Nspm", "grasp_stiffness_Npm", "mc_smallest_stable_kg"],
+        np.array(rows, dtype=float),
+        "admittance display, worst case: smallest stable m_c along b_c/m_c = 50 1/s for each grasp "
+        f"({', '.join(n for n, _ in grasps)}; environment 0 = penalty, 1 = constraint)",
+        admittance_worst_case("impedance"), {"grasps": [n for n, _ in grasps]})
+    return out
+
+
+def exp_maps():
+    out = {}
+    kc = np.geomspace(10e3, 400e3, 24)
+    bc = np.linspace(0.0, 1600.0, 17)
+    K, B = np.meshgrid(kc, bc)
+    s = impedance_worst_case("impedance")
+    g = np.c_[K.ravel(), B.ravel()]
+    g = g[g.sum(axis=1) > 0]
+    v = stability_verdict(simulate(s, g, progress=False), after=EVENT)
+    out["map_impedance.csv"] = (["k_c_Npm", "b_c_Nspm", "stable", "amplitude_m"],
+                                np.array([[a, b, float(x.stable), _amp(x)] for (a, b), x in zip(g, v)]),
+                                "impedance display, worst case, penalty environment: stability over (k_c, b_c)", s, {})
+    mc = np.geomspace(0.5, 50.0, 24)
+    bca = np.geomspace(25.0, 5000.0, 17)
+    M, Bm = np.meshgrid(mc, bca)
+    s = admittance_worst_case("impedance")
+    g = np.c_[M.ravel(), Bm.ravel()]
+    v = stability_verdict(simulate(s, g, progress=False), after=EVENT)
+    out["map_admittance.csv"] = (["m_c_kg", "b_c_Nspm", "stable", "amplitude_m"],
+                                 np.array([[a, b, float(x.stable), _amp(x)] for (a, b), x in zip(g, v)]),
+                                 "admittance display, worst case, penalty environment: stability over (m_c, b_c)", s, {})
+    return out
+
+
+def _factor_setups(make, env):
+    for damping, delay, friction, quant in itertools.product((0, 1), repeat=4):
+        changes = dict(device=true_device() if damping else design_device(), delay=bool(delay),
+                       coulomb=COULOMB if friction else 0.0)
+        if not quant:
+            changes.update(encoder_resolution=0.0, force_resolution=0.0)
+        yield (damping, delay, friction, quant), make(env, **changes)
+
+
+def exp_causes():
+    out = {}
+    rows = []
+    for flags, s in _factor_setups(impedance_worst_case, "impedance"):
+        v = stability_verdict(simulate(s, np.c_[KC_SWEEP, np.full(KC_SWEEP.size, B_C_IMPEDANCE)], progress=False), after=EVENT)
+        rows.append([*flags, largest_stable(KC_SWEEP, [x.stable for x in v])])
+    out["causes_impedance.csv"] = (
+        ["b4_hindsight", "delay", "friction", "quantization", "kc_largest_stable_Npm"], np.array(rows, dtype=float),
+        "impedance display, worst case, penalty environment: largest stable k_c (b_c = 100 N*s/m) with each difference "
+        "between the stand-in and the design model switched off (0) or on (1); b4_hindsight 0 = 5.0, 1 = 1.2 N*s/m",
+        impedance_worst_case("impedance"), {})
+    rows = []
+    for flags, s in _factor_setups(admittance_worst_case, "impedance"):
+        v = stability_verdict(simulate(s, np.c_[MC_SWEEP, RATIO * MC_SWEEP], progress=False), after=EVENT)
+        rows.append([*flags, smallest_stable(MC_SWEEP, [x.stable for x in v])])
+    out["causes_admittance.csv"] = (
+        ["b4_hindsight", "delay", "friction", "quantization", "mc_smallest_stable_kg"], np.array(rows, dtype=float),
+        "admittance display, worst case, penalty environment: smallest stable m_c (b_c/m_c = 50 1/s) with each difference "
+        "switched off (0) or on (1)", admittance_worst_case("impedance"), {})
+    rows = []
+    for fc in FRICTION_LEVELS:
+        vi = stability_verdict(simulate(impedance_worst_case("impedance", coulomb=fc),
+                                        np.c_[KC_SWEEP, np.full(KC_SWEEP.size, B_C_IMPEDANCE)], progress=False), after=EVENT)
+        va = stability_verdict(simulate(admittance_worst_case("impedance", coulomb=fc),
+                                        np.c_[MC_SWEEP, RATIO * MC_SWEEP], progress=False), after=EVENT)
+        rows.append([fc, largest_stable(KC_SWEEP, [x.stable for x in vi]), smallest_stable(MC_SWEEP, [x.stable for x in va])])
+    out["friction_sensitivity.csv"] = (
+        ["coulomb_N", "kc_largest_stable_Npm", "mc_smallest_stable_kg"], np.array(rows, dtype=float),
+        "worst cases of both displays (penalty environment) with every other difference of the stand-in on, versus the "
+        "Coulomb friction at the actuator", impedance_worst_case("impedance"), {})
+    return out
+
+
+def exploration_scene() -> Scene:
+    """Objects of several shapes and orientations: a tilted wall, a disk, a triangle, a corner."""
+    tilt = math.radians(20.0)
+    return Scene(objects=(
+        HalfPlane((0.0, -0.02), (-math.sin(tilt), math.cos(tilt))),      # floor tilted by 20 degrees
+        HalfPlane((0.08, 0.0), (-1.0, 0.0)),                              # a wall: with the floor, a corner
+        Disk((0.03, 0.035), 0.012),
+        ConvexPolygon(((-0.06, 0.0), (-0.03, 0.0), (-0.045, 0.03))),
+    ), radius=RADIUS)
+
+
+EXPLORATION_INTENT = Intent(waypoints=(
+    (0.0, 0.0, 0.0), (0.5, 0.0, -0.03), (2.0, 0.07, -0.01), (2.8, 0.1, 0.02), (3.6, 0.03, 0.06),
+    (4.4, -0.04, 0.02), (5.0, -0.045, 0.035)))
+
+
+def exp_exploration():
+    out = {}
+    arch = [("impedance", "impedance", [50e3, 100.0], None), ("impedance", "admittance", [50e3, 100.0], None),
+            ("admittance", "impedance", [31.0, 1550.0], PD), ("admittance", "admittance", [31.0, 1550.0], PD)]
+    for display, env, gains, ctrl in arch:
+        s = Setup(device=true_device(), display=display, environment=env, scene=exploration_scene(),
+                  grasp=GRASPS["rigid"], intent=EXPLORATION_INTENT, duration=5.5, controller=ctrl, delay=True,
+                  coulomb=COULOMB, seed=SEED)
+        res = simulate(s, gains, progress=False)
+        step = 10  # every 10th sample (100 Hz): enough for a planar trajectory
+        keep = slice(0, None, step)
+        cols = ["t_s", "x_h_x_m", "x_h_y_m", "x_e_x_m", "x_e_y_m", "x_sp_x_m", "x_sp_y_m", "f_w_x_N", "f_w_y_N"]
+        data = np.column_stack([res.t[keep]] + [res.channel(n, a)[0, keep] for n in ("x_h", "x_e", "x_sp", "f_w") for a in "xy"])
+        out[f"exploration_{display}_display_{env}_env.csv"] = (
+            cols, data, f"{display} display, {env} environment, exploration of the 2-D scene with a rigid grasp; "
+            "every 10th sample (100 Hz)", s, {"gains": list(gains)})
+    return out
+
+
+EXPERIMENTS = {
+    "impedance": exp_impedance,
+    "admittance": exp_admittance,
+    "maps": exp_maps,
+    "causes": exp_causes,
+    "exploration": exp_exploration,
+}
+
+
+@dataclass(frozen=True)
+class Built:
+    """One log as bytes: the CSV and its JSON sidecar."""
+
+    csv_name: str
+    csv: bytes
+    sidecar: bytes
+
+
+def build(names=None, *, progress: bool | None = None):
+    """Compute the logs of the named experiments (all by default); returns a list of Built."""
+    names = list(EXPERIMENTS) if names is None else list(names)
+    for n in names:
+        if n not in EXPERIMENTS:
+            raise ValueError(f"unknown experiment {n!r}; expected one of {list(EXPERIMENTS)}")
+    if progress is None:
+        progress = sys.stderr.isatty()
+    it = names
+    if progress:
+        from tqdm import tqdm
+
+        it = tqdm(names, desc="experiments", unit="experiment")
+    built = []
+    for n in it:
+        for fname, (cols, rows, description, setup, extra) in EXPERIMENTS[n]().items():
+            data = csv_bytes(cols, rows)
+            side = {
+                "file": fname,
+                "sha256": sha256(data),
+                "experiment": n,
+                "description": description,
+                "columns": cols,
+                "rows": int(np.asarray(rows).shape[0]),
+                "produced_by": f"python -m hapticlib experiments regenerate (hapticlib {__version__}, experiment '{n}')",
+                "hapticlib_version": __version__,
+                "seed": SEED,
+                "setup": describe_setup(setup) if setup is not None else None,
+                "design_model": describe_setup(design_device()),
+                "stand_in": {"ground_damping_Nspm": TRUE_GROUND_DAMPING, "coulomb_N": COULOMB,
+                             "why": "the differences the paper names (section VI); fixed before any result, not tuned"},
+            }
+            side.update(_jsonable(extra))
+            built.append(Built(fname, data, json_bytes(side)))
+    return built
+
+
+HAND_WRITTEN = {
+    "devices": "written by hand: the paper's HBFD (section V), an input of the book",
+    "scenarios": "written by hand: example scenarios for python -m hapticlib simulate",
+}
+
+
+def manifest(built, data_dir) -> bytes:
+    """``MANIFEST.json`` bytes listing every file under ``data/`` with its sha256 and producer.
+
+    The experiment logs come from ``built``; the hand-written inputs (device files, example
+    scenarios and their README) are read from ``data_dir``.
+    """
+    files = []
+    for b in built:
+        for name, data in ((b.csv_name, b.csv), (b.csv_name[:-4] + ".json", b.sidecar)):
+            files.append({"path": f"experiments/{name}", "sha256": sha256(data), "bytes": len(data),
+                          "produced_by": "python -m hapticlib experiments regenerate"})
+    data_dir = Path(data_dir)
+    for folder, producer in HAND_WRITTEN.items():
+        for p in sorted((data_dir / folder).glob("*")) if (data_dir / folder).is_dir() else []:
+            if p.is_file():
+                data = p.read_bytes()
+                files.append({"path": f"{folder}/{p.name}", "sha256": sha256(data), "bytes": len(data), "produced_by": producer})
+    readme = data_dir / "README.md"
+    if readme.is_file():
+        data = readme.read_bytes()
+        files.append({"path": "README.md", "sha256": sha256(data), "bytes": len(data), "produced_by": "written by hand"})
+    return json_bytes({"description": "Every file under data/: inputs written by hand and the simulated stand-in logs "
+                       "of the paper's section VI experiments (hapticlib/experiments.py, book/experiments.ipynb)",
+                       "files": sorted(files, key=lambda f: f["path"])})
+
+
+def regenerate(data_dir, *, check: bool = False, names=None, progress: bool | None = None):
+    """Write (or, with ``check``, compare) every log under ``data_dir/experiments``.
+
+    Returns the list of relative paths that differ from the stored files (``check``) or that
+    were written. With ``names``, only those experiments are computed and the manifest is
+    left alone.
+    """
+    from .logs import atomic_write
+
+    data_dir = Path(data_dir)
+    built = build(names, progress=progress)
+    outputs = {}
+    for b in built:
+        outputs[f"experiments/{b.csv_name}"] = b.csv
+        outputs[f"experiments/{b.csv_name[:-4]}.json"] = b.sidecar
+    if names is None:
+        outputs["MANIFEST.json"] = manifest(built, data_dir)
+    differ = []
+    for rel, data in outputs.items():
+        path = data_dir / rel
+        if check:
+            if not path.exists() or path.read_bytes() != data:
+                differ.append(rel)
+        else:
+            atomic_write(path, data)
+            differ.append(rel)
+    return differ
