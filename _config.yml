@@ -14,6 +14,9 @@ exclude_patterns:
   - .ci
   - ".venv*"
   - constraints.txt
+  - CITATION.cff
+  - LICENSE
+  - tools
   - requirements.txt
   - "**/.ipynb_checkpoints"
   - ".*"
@@ -46,7 +49,12 @@ launch_buttons:
   thebe: false
 
 sphinx:
+  local_extensions:
+    offline_book: book/_ext   # drops sphinx_thebe's page scripts (thebe is off; see the module)
+  extra_extensions:
+    - sphinx-mathjax-offline   # MathJax 3 served from the built book itself: no network needed
   config:
+    mathjax_path: mathjax/tex-chtml.js
     bibtex_reference_style: author_year
     nb_execution_raise_on_error: true
     nb_output_stderr: warn

@@ -5,4 +5,6 @@ chapters:
   - file: book/impedance
   - file: book/admittance
   - file: book/experiments
+  - file: book/fidelity
+  - file: book/environment
   - file: book/references

@@ -323,3 +323,24 @@ def test_bad_z0(z0):
 def test_singular_z_plus_z0():
     with pytest.raises(ValueError, match="Z \\+ z0\\*I is singular at index 0"):
         scattering(np.array([[[-1.0, 0], [0, 2]]]), z0=1.0)
+
+
+_entry = st.complex_numbers(min_magnitude=0.1, max_magnitude=10.0, allow_nan=False, allow_infinity=False)
+
+
+@given(st.lists(_entry, min_size=4, max_size=4), st.sampled_from(sorted(FORMS)), st.sampled_from(sorted(FORMS)))
+@settings(max_examples=200, deadline=None)
+def test_property_conversion_round_trip(entries, a, b):
+    P = np.array(entries, dtype=complex).reshape(2, 2)
+    # keep away from singular pivots so that every form exists
+    if min(abs(P[0, 0]), abs(P[1, 1]), abs(np.linalg.det(P))) < 1e-2 or abs(P[0, 0] * P[1, 1]) < 1e-2:
+        return
+    try:
+        Q = convert(P, a, b)
+        back = convert(Q, b, a)
+    except ValueError:
+        return  # an intermediate form does not exist for this draw
+    np.testing.assert_allclose(back, P, rtol=1e-8, atol=1e-10)
+    # and the verdict of Llewellyn's criteria does not depend on the form
+    if np.all(np.isfinite(Q)):
+        assert bool(llewellyn(P).stable) == bool(llewellyn(Q).stable) or abs(llewellyn(P).margin) < 1e-8 * np.abs(P).max() ** 2
