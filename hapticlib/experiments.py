@@ -222,6 +222,13 @@ def exp_impedance():
                 cols, rows, f"impedance display, worst case, {env} environment, k_c = {kc} kN/m, b_c = 100 N*s/m: "
                 "x-axis signals from 0.3 s to 1.5 s (release at 0.5 s), every sample; the y axis stays at rest",
                 s, {"gains": [kc * 1e3, B_C_IMPEDANCE]})
+        s0 = impedance_worst_case(env, coulomb=0.0)
+        tr0 = simulate(s0, [[110e3, B_C_IMPEDANCE]], progress=False)
+        cols, rows = _trace(tr0, 0, 0.3, 1.5)
+        out[f"impedance_trace_{tag}_kc110_nofriction.csv"] = (
+            cols, rows, f"impedance display, worst case, {env} environment, k_c = 110 kN/m, b_c = 100 N*s/m, the "
+            "stand-in without Coulomb friction: x-axis signals from 0.3 s to 1.5 s (release at 0.5 s), every sample",
+            s0, {"gains": [110e3, B_C_IMPEDANCE]})
     return out
 
 
