@@ -23,36 +23,23 @@ from __future__ import annotations
 
 import sys
 import timeit
+from pathlib import Path
 
 import control
 import numpy as np
 
-from hapticlib.device import damping_matrix, hbfd, mass_matrix, stiffness_matrix
-from hapticlib.discretize import backward_difference, frequency_grid
-from hapticlib.displays import design_impedance, kc_limits
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+
+from hapticlib.device import hbfd  # noqa: E402
+from test_discretize import state_space  # noqa: E402  (the same independent python-control model the tests use)
+from hapticlib.discretize import backward_difference, frequency_grid  # noqa: E402
+from hapticlib.displays import design_impedance, kc_limits  # noqa: E402
 
 B_C = 100.0  # N*s/m
 N = 10_000  # grid points
 WMIN = 1.0  # rad/s
 BUDGET_MS = 50.0
 RTOL = 1e-6
-
-
-def state_space(device, outputs):
-    """Continuous model of eqs. (25)-(26): states ``(x, v)``, inputs ``(F_h, F_d)``."""
-    n = device.n
-    M, B, K = mass_matrix(device), damping_matrix(device), stiffness_matrix(device)
-    Minv = np.linalg.inv(M)
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K, -Minv @ B]])
-    Bin = np.zeros((n, 2))
-    Bin[0, 0], Bin[-1, 1] = 1.0, -1.0  # F_h on the handle, -F_d on the actuator mass
-    Bss = np.vstack([np.zeros((n, 2)), Minv @ Bin])
-    rows = []
-    for kind in outputs:
-        r = np.zeros(2 * n)
-        r[{"v_h": n, "-v_d": 2 * n - 1, "x_h": 0, "-x_d": n - 1}[kind]] = -1.0 if kind.startswith("-") else 1.0
-        rows.append(r)
-    return control.ss(A, Bss, np.array(rows), np.zeros((len(rows), 2)))
 
 
 def python_control_design(device, b_c=B_C, wmin=WMIN, n=N):

@@ -62,6 +62,41 @@ ALLOWED_KEYS = tuple(sorted(_UNITS))
 _REQUIRED = ("sample_time", "masses", "stiffness", "ground_damping")
 
 
+def read_text_file(source: str, kind: str) -> str:
+    """The UTF-8 text of a file; every failure a ``ValueError`` that starts with the path.
+
+    ``kind`` names the file in the messages ("device file", "scenario file").
+    """
+    try:
+        with open(source, "rb") as fh:
+            raw = fh.read()
+    except FileNotFoundError:
+        raise ValueError(f"{source}: no such {kind}") from None
+    except IsADirectoryError:
+        raise ValueError(f"{source}: is a directory, expected a {kind}") from None
+    except OSError as exc:
+        raise ValueError(f"{source}: cannot read {kind} ({exc.strerror or exc})") from None
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{source}: {kind} is not valid UTF-8 (byte {exc.start}: {exc.reason})") from None
+
+
+def toml_mapping(text_or_dict, source: str, caller: str) -> dict:
+    """A dict from TOML text (malformed TOML is a ``ValueError`` naming ``source``) or a mapping.
+
+    Anything else is a ``TypeError`` naming ``caller``: a programming error, not a bad file.
+    """
+    if isinstance(text_or_dict, str):
+        try:
+            return tomllib.loads(text_or_dict)
+        except tomllib.TOMLDecodeError as exc:
+            raise ValueError(f"{source}: malformed TOML: {exc}") from None
+    if isinstance(text_or_dict, Mapping):
+        return dict(text_or_dict)
+    raise TypeError(f"{caller} expects TOML text or a dict, got {type(text_or_dict).__name__}")
+
+
 def load_device(path) -> Device:
     """Load a device from a TOML file.
 
@@ -82,21 +117,7 @@ def load_device(path) -> Device:
         contents do not describe a valid device. The message starts with the path.
     """
     source = os.fspath(path)
-    try:
-        with open(source, "rb") as fh:
-            raw = fh.read()
-    except FileNotFoundError:
-        raise ValueError(f"{source}: no such device file") from None
-    except IsADirectoryError:
-        raise ValueError(f"{source}: is a directory, expected a device file") from None
-    except OSError as exc:
-        raise ValueError(f"{source}: cannot read device file ({exc.strerror or exc})") from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ValueError(
-            f"{source}: device file is not valid UTF-8 (byte {exc.start}: {exc.reason})"
-        ) from None
+    text = read_text_file(source, "device file")
     return parse_device(text, source=source)
 
 
@@ -123,17 +144,7 @@ def parse_device(text_or_dict, source: str = "<string>") -> Device:
     TypeError
         If ``text_or_dict`` is neither a string nor a mapping.
     """
-    if isinstance(text_or_dict, str):
-        try:
-            data = tomllib.loads(text_or_dict)
-        except tomllib.TOMLDecodeError as exc:
-            raise ValueError(f"{source}: malformed TOML: {exc}") from None
-    elif isinstance(text_or_dict, Mapping):
-        data = dict(text_or_dict)
-    else:
-        raise TypeError(
-            f"parse_device expects TOML text or a dict, got {type(text_or_dict).__name__}"
-        )
+    data = toml_mapping(text_or_dict, source, "parse_device")
 
     def fail(message):
         raise ValueError(f"{source}: {message}")

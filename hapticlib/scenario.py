@@ -101,14 +101,13 @@ import math
 import numbers
 import os
 import tempfile
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
 from .device import HBFD_ENCODER_RESOLUTION, HBFD_FORCE_RESOLUTION
-from .devicefile import load_device
+from .devicefile import load_device, read_text_file, toml_mapping
 from .displays import PDController
 from .environment import K_OBJ, M_E, ConvexPolygon, Disk, HalfPlane, Scene, contacts
 from .human import GRASPS, Grasp, Intent
@@ -212,19 +211,7 @@ def load_scenario(path) -> Scenario:
         not describe a valid scenario. The message starts with the path.
     """
     source = os.fspath(path)
-    try:
-        with open(source, "rb") as fh:
-            raw = fh.read()
-    except FileNotFoundError:
-        raise ValueError(f"{source}: no such scenario file") from None
-    except IsADirectoryError:
-        raise ValueError(f"{source}: is a directory, expected a scenario file") from None
-    except OSError as exc:
-        raise ValueError(f"{source}: cannot read scenario file ({exc.strerror or exc})") from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ValueError(f"{source}: scenario file is not valid UTF-8 (byte {exc.start}: {exc.reason})") from None
+    text = read_text_file(source, "scenario file")
     return parse_scenario(text, source=source, base_dir=os.path.dirname(source))
 
 
@@ -248,16 +235,7 @@ def parse_scenario(text_or_dict, source: str = "<string>", base_dir=None) -> Sce
     TypeError
         If ``text_or_dict`` is neither a string nor a mapping.
     """
-    if isinstance(text_or_dict, str):
-        try:
-            data = tomllib.loads(text_or_dict)
-        except tomllib.TOMLDecodeError as exc:
-            raise ValueError(f"{source}: malformed TOML: {exc}") from None
-    elif isinstance(text_or_dict, Mapping):
-        data = dict(text_or_dict)
-    else:
-        raise TypeError(f"parse_scenario expects TOML text or a dict, got {type(text_or_dict).__name__}")
-    return _Parser(source, base_dir).scenario(data)
+    return _Parser(source, base_dir).scenario(toml_mapping(text_or_dict, source, "parse_scenario"))
 
 
 class _Parser:
