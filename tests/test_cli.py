@@ -26,6 +26,9 @@ from hapticlib.displays import (
     impedance_report,
 )
 
+sys.path.insert(0, str(Path(__file__).parent))
+from cli_helpers import assert_usage_error, call  # noqa: E402
+
 HBFD_FILE = Path(__file__).resolve().parents[1] / "data" / "devices" / "hbfd.toml"
 HBFD = str(HBFD_FILE)
 NYQUIST = math.pi / 1e-3  # rad/s, T = 1 ms (section V)
@@ -69,24 +72,6 @@ def run_cli(args, cwd):
     )
 
 
-def call(capsys, argv):
-    """``main(argv)`` in-process: ``(status, stdout, stderr)``."""
-    try:
-        status = main(argv)
-    except SystemExit as exc:  # argparse's own exits (--help); a bad input must not get here
-        status = exc.code
-    out, err = capsys.readouterr()
-    return status, out, err
-
-
-def assert_usage_error(status, out, err, *needles):
-    """Exit 2, nothing on stdout, exactly one line on stderr that names the problem."""
-    assert status == 2, (status, out, err)
-    assert out == ""
-    assert "Traceback" not in err
-    assert err.endswith("\n") and err.count("\n") == 1, err
-    for needle in needles:
-        assert needle.lower() in err.lower(), (needle, err)
 
 
 @pytest.fixture(scope="module")

@@ -29,6 +29,9 @@ from hapticlib.human import GRASPS, Grasp, Intent
 from hapticlib.scenario import MAX_SAMPLES, Scenario, load_scenario, parse_scenario
 from hapticlib.simulator import Setup, simulate, stability_verdict
 
+sys.path.insert(0, str(Path(__file__).parent))
+from cli_helpers import assert_usage_error, call  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO_DIR = ROOT / "data" / "scenarios"
 HBFD_FILE = ROOT / "data" / "devices" / "hbfd.toml"
@@ -43,24 +46,6 @@ def readme_verdicts():
     return dict(rows)
 
 
-def call(capsys, argv):
-    """``main(argv)`` in-process: ``(status, stdout, stderr)``."""
-    try:
-        status = main([str(a) for a in argv])
-    except SystemExit as exc:  # argparse's own exits (--help)
-        status = exc.code
-    out, err = capsys.readouterr()
-    return status, out, err
-
-
-def assert_usage_error(status, out, err, *needles):
-    """Exit 2, nothing on stdout, exactly one line on stderr that names the problem."""
-    assert status == 2, (status, out, err)
-    assert out == ""
-    assert "Traceback" not in err
-    assert err.endswith("\n") and err.count("\n") == 1, err
-    for needle in needles:
-        assert needle.lower() in err.lower(), (needle, err)
 
 
 def snapshot(directory):
