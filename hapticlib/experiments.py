@@ -78,6 +78,7 @@ PD = PDController(50e3, 100.0)
 KC_SWEEP = np.arange(10e3, 400e3 + 1.0, 5e3)  # N/m
 MC_SWEEP = np.arange(0.5, 20.0 + 1e-9, 0.5)  # kg
 FRICTION_LEVELS = (0.0, 0.05, 0.1, 0.2, 0.5, 1.0)  # N
+PUSH_DEPTHS = (0.002, 0.005, 0.01, 0.02, 0.04)  # m of hand set-point into the wall (rigid grasp: 6 to 120 N)
 DURATION = 3.0  # s
 EVENT = 0.5  # s: release (impedance) or end of the push (admittance)
 
@@ -102,15 +103,20 @@ def free_scene() -> Scene:
     return Scene(objects=(Disk((0.15, 0.15), 0.02),), radius=RADIUS)
 
 
-def impedance_worst_case(environment: str, **changes) -> Setup:
-    """Rigid constraint, a firm push into the slot, release at 0.5 s (section VI).
+def impedance_worst_case(environment: str, push: float | None = None, **changes) -> Setup:
+    """Rigid constraint, a push into the slot, release at 0.5 s (section VI).
 
-    The operator presses with the ``rigid`` grasp (a set-point 2 mm into the wall: about 6 N)
-    and lets go: hands-off, with the object still engaged in the slot.
+    The operator presses with the ``rigid`` grasp, its set-point ``push`` metres into the wall
+    (about ``k_H * push`` newtons), and lets go: hands-off, with the object still engaged in the
+    slot. How hard the operator pushed matters on the stand-in (its friction absorbs a small
+    release transient), so :func:`exp_impedance` sweeps ``push`` over :data:`PUSH_DEPTHS`; the
+    default is the hardest push of that sweep (40 mm, about 120 N), which is also the worst.
     """
+    if push is None:
+        push = PUSH_DEPTHS[-1]
     base = dict(device=true_device(), display="impedance", environment=environment, scene=slot_scene(),
                 grasp=GRASPS["rigid"], after_release=GRASPS["hands_off"],
-                intent=Intent(waypoints=((0.0, 0.0, 0.0), (0.2, 0.002, 0.0)), release_time=EVENT),
+                intent=Intent(waypoints=((0.0, 0.0, 0.0), (0.2, push, 0.0)), release_time=EVENT),
                 duration=DURATION, delay=True, coulomb=COULOMB, seed=SEED)
     base.update(changes)
     return Setup(**base)
@@ -188,15 +194,22 @@ def _trace(result, b, t0, t1, axes=("x",)):
     return cols, np.column_stack(data)
 
 
+DIVERGED = 1.0  # m: amplitudes at or above this are stored as 1.0 ("diverged")
+
+
 def _amp(v) -> float:
-    """Amplitude rounded to the nanometre: below that it is rounding noise, which differs from
-    one floating-point library to the next and would make the files machine-dependent."""
-    return float(np.round(v.amplitude * 1e9) / 1e9) if math.isfinite(v.amplitude) else math.inf
+    """Amplitude rounded to the nanometre (below that it is rounding noise, which differs from
+    one floating-point library to the next) and capped at 1 m: the model has no actuator
+    saturation, so a diverging run's amplitude means nothing physical and its digits depend on
+    rounding; 1.0 in a log means "diverged"."""
+    if not math.isfinite(v.amplitude) or v.amplitude >= DIVERGED:
+        return DIVERGED
+    return float(np.round(v.amplitude * 1e9) / 1e9)
 
 
 def _growth(v) -> float:
-    """Growth ratio, only where both amplitudes are above a nanometre (else nan), 4 digits."""
-    if v.early < 1e-9 or v.amplitude < 1e-9 or not math.isfinite(v.growth):
+    """Growth ratio, 4 digits, only where both amplitudes are between a nanometre and 1 m (else nan)."""
+    if v.early < 1e-9 or v.amplitude < 1e-9 or v.amplitude >= DIVERGED or not math.isfinite(v.growth):
         return math.nan
     return float(f"{v.growth:.4g}")
 
@@ -206,29 +219,43 @@ def _sweep_rows(result, verdicts, first, second):
     return [first, second, "stable", "amplitude_m", "growth"], np.array(rows, dtype=float)
 
 
+def _kc_sweep(setup):
+    return stability_verdict(simulate(setup, np.c_[KC_SWEEP, np.full(KC_SWEEP.size, B_C_IMPEDANCE)], progress=False),
+                             after=EVENT)
+
+
 def exp_impedance():
     out = {}
+    rows = []
+    worst = {}
+    for j, env in enumerate(("impedance", "admittance")):
+        best = None
+        for depth in PUSH_DEPTHS:
+            kc = largest_stable(KC_SWEEP, [x.stable for x in _kc_sweep(impedance_worst_case(env, push=depth))])
+            rows.append([depth, GRASPS["rigid"].stiffness * depth, j, kc])
+            if best is None or kc < best[1]:
+                best = (depth, kc)
+        worst[env] = best[0]
+    out["impedance_push.csv"] = (
+        ["push_depth_m", "push_force_N", "environment_index", "kc_largest_stable_Npm"], np.array(rows, dtype=float),
+        "impedance display, worst case: largest stable k_c (b_c = 100 N*s/m) versus how hard the operator pushed before "
+        "letting go (rigid grasp, set-point push_depth into the wall, nominal force k_H * depth); environment 0 = penalty, "
+        "1 = constraint", impedance_worst_case("impedance"), {"push_depths_m": list(PUSH_DEPTHS)})
     for env, tag in (("impedance", "penalty"), ("admittance", "constraint")):
-        s = impedance_worst_case(env)
+        s = impedance_worst_case(env, push=worst[env])
         res = simulate(s, np.c_[KC_SWEEP, np.full(KC_SWEEP.size, B_C_IMPEDANCE)], progress=False)
         v = stability_verdict(res, after=EVENT)
         cols, rows = _sweep_rows(res, v, "k_c_Npm", "b_c_Nspm")
-        out[f"impedance_sweep_{tag}.csv"] = (cols, rows, f"impedance display, worst case, {env} environment: "
-                                             f"sweep of k_c at b_c = {B_C_IMPEDANCE:g} N*s/m, one row per trial", s, {})
+        out[f"impedance_sweep_{tag}.csv"] = (cols, rows, f"impedance display, worst case, {env} environment, at the worst "
+                                             f"push ({worst[env] * 1e3:g} mm): sweep of k_c at b_c = {B_C_IMPEDANCE:g} N*s/m, "
+                                             "one row per trial", s, {"push_depth_m": worst[env]})
         tr = simulate(s, [[110e3, B_C_IMPEDANCE], [50e3, B_C_IMPEDANCE]], progress=False)
         for b, kc in ((0, 110), (1, 50)):
             cols, rows = _trace(tr, b, 0.3, 1.5)
             out[f"impedance_trace_{tag}_kc{kc}.csv"] = (
-                cols, rows, f"impedance display, worst case, {env} environment, k_c = {kc} kN/m, b_c = 100 N*s/m: "
-                "x-axis signals from 0.3 s to 1.5 s (release at 0.5 s), every sample; the y axis stays at rest",
-                s, {"gains": [kc * 1e3, B_C_IMPEDANCE]})
-        s0 = impedance_worst_case(env, coulomb=0.0)
-        tr0 = simulate(s0, [[110e3, B_C_IMPEDANCE]], progress=False)
-        cols, rows = _trace(tr0, 0, 0.3, 1.5)
-        out[f"impedance_trace_{tag}_kc110_nofriction.csv"] = (
-            cols, rows, f"impedance display, worst case, {env} environment, k_c = 110 kN/m, b_c = 100 N*s/m, the "
-            "stand-in without Coulomb friction: x-axis signals from 0.3 s to 1.5 s (release at 0.5 s), every sample",
-            s0, {"gains": [110e3, B_C_IMPEDANCE]})
+                cols, rows, f"impedance display, worst case, {env} environment, k_c = {kc} kN/m, b_c = 100 N*s/m, push "
+                f"{worst[env] * 1e3:g} mm: x-axis signals from 0.3 s to 1.5 s (release at 0.5 s), every sample; the y axis "
+                "stays at rest", s, {"gains": [kc * 1e3, B_C_IMPEDANCE], "push_depth_m": worst[env]})
     return out
 
 
@@ -277,6 +304,13 @@ def exp_maps():
     out["map_impedance.csv"] = (["k_c_Npm", "b_c_Nspm", "stable", "amplitude_m"],
                                 np.array([[a, b, float(x.stable), _amp(x)] for (a, b), x in zip(g, v)]),
                                 "impedance display, worst case, penalty environment: stability over (k_c, b_c)", s, {})
+    for delay, name in ((True, "map_impedance_constraint.csv"), (False, "map_impedance_constraint_nodelay.csv")):
+        sc = impedance_worst_case("admittance", delay=delay)
+        vc = stability_verdict(simulate(sc, g, progress=False), after=EVENT)
+        out[name] = (["k_c_Npm", "b_c_Nspm", "stable", "amplitude_m"],
+                     np.array([[a, b, float(x.stable), _amp(x)] for (a, b), x in zip(g, vc)]),
+                     f"impedance display, worst case, constraint environment, implementation delay {'on' if delay else 'off'}: "
+                     "stability over (k_c, b_c)", sc, {})
     mc = np.geomspace(0.5, 50.0, 24)
     bca = np.geomspace(25.0, 5000.0, 17)
     M, Bm = np.meshgrid(mc, bca)
@@ -347,22 +381,31 @@ EXPLORATION_INTENT = Intent(waypoints=(
     (4.4, -0.04, 0.02), (5.0, -0.045, 0.035)))
 
 
+EXPLORATION_GAINS = {"impedance": [50e3, 100.0], "admittance": [31.0, 1550.0]}
+
+
+def exploration_setup(display: str, environment: str) -> Setup:
+    """The exploration run of one architecture: rigid grasp, the scripted path of
+    :data:`EXPLORATION_INTENT` over :func:`exploration_scene`."""
+    return Setup(device=true_device(), display=display, environment=environment, scene=exploration_scene(),
+                 grasp=GRASPS["rigid"], intent=EXPLORATION_INTENT, duration=5.5,
+                 controller=PD if display == "admittance" else None, delay=True, coulomb=COULOMB, seed=SEED)
+
+
 def exp_exploration():
     out = {}
-    arch = [("impedance", "impedance", [50e3, 100.0], None), ("impedance", "admittance", [50e3, 100.0], None),
-            ("admittance", "impedance", [31.0, 1550.0], PD), ("admittance", "admittance", [31.0, 1550.0], PD)]
-    for display, env, gains, ctrl in arch:
-        s = Setup(device=true_device(), display=display, environment=env, scene=exploration_scene(),
-                  grasp=GRASPS["rigid"], intent=EXPLORATION_INTENT, duration=5.5, controller=ctrl, delay=True,
-                  coulomb=COULOMB, seed=SEED)
-        res = simulate(s, gains, progress=False)
-        step = 10  # every 10th sample (100 Hz): enough for a planar trajectory
-        keep = slice(0, None, step)
-        cols = ["t_s", "x_h_x_m", "x_h_y_m", "x_e_x_m", "x_e_y_m", "x_sp_x_m", "x_sp_y_m", "f_w_x_N", "f_w_y_N"]
-        data = np.column_stack([res.t[keep]] + [res.channel(n, a)[0, keep] for n in ("x_h", "x_e", "x_sp", "f_w") for a in "xy"])
-        out[f"exploration_{display}_display_{env}_env.csv"] = (
-            cols, data, f"{display} display, {env} environment, exploration of the 2-D scene with a rigid grasp; "
-            "every 10th sample (100 Hz)", s, {"gains": list(gains)})
+    for display in ("impedance", "admittance"):
+        for env in ("impedance", "admittance"):
+            s = exploration_setup(display, env)
+            gains = EXPLORATION_GAINS[display]
+            res = simulate(s, gains, progress=False)
+            step = 10  # every 10th sample (100 Hz): enough for a planar trajectory
+            keep = slice(0, None, step)
+            cols = ["t_s", "x_h_x_m", "x_h_y_m", "x_e_x_m", "x_e_y_m", "x_sp_x_m", "x_sp_y_m", "f_w_x_N", "f_w_y_N"]
+            data = np.column_stack([res.t[keep]] + [res.channel(n, a)[0, keep] for n in ("x_h", "x_e", "x_sp", "f_w") for a in "xy"])
+            out[f"exploration_{display}_display_{env}_env.csv"] = (
+                cols, data, f"{display} display, {env} environment, exploration of the 2-D scene with a rigid grasp; "
+                "every 10th sample (100 Hz)", s, {"gains": list(gains)})
     return out
 
 

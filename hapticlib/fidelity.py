@@ -37,6 +37,10 @@ __all__ = ["Row", "STATUSES", "rows", "summary"]
 
 STATUSES = ("reproduced", "partly", "not reproduced")
 
+#: Tolerance of every row that compares a simulated experiment with the paper's experiment:
+#: the paper tuned its couplings by hand in coarse steps, and the stand-in is not the HBFD.
+SIM_TOL = 0.20
+
 
 @dataclass(frozen=True)
 class Row:
@@ -99,8 +103,6 @@ def rows(data_dir) -> list:
     kp_vals, kp_stable = _sweep(data, "impedance_sweep_penalty")
     kc_vals_c, kc_stable_c = _sweep(data, "impedance_sweep_constraint")
     at110 = (bool(kp_stable[np.argmin(abs(kp_vals - 110e3))]), bool(kc_stable_c[np.argmin(abs(kc_vals_c - 110e3))]))
-    _, fr = read_csv(data / "experiments" / "friction_sensitivity.csv")
-    small = fr[fr[:, 1] < 110e3]
     top = float(KC_SWEEP[-1])
     fmt_kc = (lambda v: f"> {top / 1e3:.0f}" if v == top else f"{v / 1e3:.0f}")
 
@@ -144,13 +146,14 @@ def rows(data_dir) -> list:
     R.append(Row("free-motion inertia, impedance display", "~5 kg", f"{fi.m_min:.2f} kg", "5 %",
                  _status(_within(fi.m_min, 5.0, 0.05)), "the device's total mass"))
     R.append(Row("experimental k_c2 (largest stable, worst case)", "50 kN/m",
-                 f"{fmt_kc(kc_p)} / {fmt_kc(kc_c)} kN/m (penalty / constraint)", "25 %",
-                 _status(_within(kc_p, 50e3, 0.25) and _within(kc_c, 50e3, 0.25)),
-                 f"1 N of assumed Coulomb friction hides the instability; with <= {small[:, 0].max():g} N it appears at "
-                 f"{small[:, 1].min() / 1e3:.0f}-{small[:, 1].max() / 1e3:.0f} kN/m" if small.size else "friction hides it"))
+                 f"{fmt_kc(kc_p)} / {fmt_kc(kc_c)} kN/m (penalty / constraint)", f"{SIM_TOL:.0%}",
+                 _status(_within(kc_p, 50e3, SIM_TOL) and _within(kc_c, 50e3, SIM_TOL),
+                         partly=_within(kc_p, 50e3, SIM_TOL) or _within(kc_c, 50e3, SIM_TOL)),
+                 "stand-in, hardest push, 'stable and oscillation-free' as the paper tuned; the implementation delay "
+                 "sets the limit"))
     R.append(Row("k_c1 = 110 kN/m oscillates, both environments", "oscillates",
                  f"stable in simulation: {at110[0]} / {at110[1]}", "qualitative", _status(not any(at110)),
-                 "the simulated worst case does not oscillate with the assumed friction"))
+                 "after a hard push; after a soft one the assumed friction absorbs the release"))
     # ---- admittance display
     R.append(Row("smallest (m_c1, b_c1) meeting (21), b_c/m_c = 50", "31 kg, 1550 N*s/m",
                  f"{da.mc_min:.2f} kg, {da.bc_min:.0f} N*s/m", "10 %",
@@ -173,9 +176,9 @@ def rows(data_dir) -> list:
     R.append(Row("impedance display lower |Z_min| in 1-100 rad/s", "1 to 100 rad/s", f"1 to {w_cross:.0f} rad/s", "qualitative",
                  _status(w_cross >= 100, partly=w_cross >= 10), "above, the device's anti-resonance lifts its Z_min"))
     R.append(Row("experimental (m_c2, b_c2), smallest stable, worst case", "8 kg, 400 N*s/m",
-                 f"{mc_p:.1f} / {mc_c:.1f} kg (penalty / constraint)", "15 %",
-                 _status(_within(mc_p, 8.0, 0.15) and _within(mc_c, 8.0, 0.15)),
-                 "the finite grasp, as the paper says; it moves with the grasp model"))
+                 f"{mc_p:.1f} / {mc_c:.1f} kg (penalty / constraint)", f"{SIM_TOL:.0%}",
+                 _status(_within(mc_p, 8.0, SIM_TOL) and _within(mc_c, 8.0, SIM_TOL)),
+                 "with the rigid grasp preset; it depends on the grasp model (1.5 kg with the loose one)"))
     return R
 
 

@@ -26,17 +26,23 @@ This is the stand-in for the paper's experiments (section VI). Per sample ``k`` 
    then projected out of the objects (:func:`hapticlib.environment.project_out`).
    The admittance display closes the PD loop of eq. (30) on the commanded velocity:
    ``F_d = k_p e_x + k_d (v_d - v_com)``, ``e_x,k = e_x,k-1 + T (v_d - v_com)``.
-3. **Implementation delay** (``delay=True``): a sequential (explicit) implementation of the
-   coupling and the environment, section VI, delivers the environment's reaction one sample
-   late: the impedance display applies the coupling force of the previous sample,
-   ``F_d,k = F_c,k-1``, the admittance display commands the previous sample's velocity,
-   ``v_com,k = v_e,k-1``. ``delay=False`` is the implicit (combined) implementation.
+3. **Implementation delay** (``delay=True``): section VI's one-sample delay of a sequential
+   (explicit) implementation. It is modelled as an output delay of the controller: the
+   command computed at sample ``k`` reaches the actuator one sample later. The impedance display
+   applies ``F_d,k = F_c,k-1``, the admittance display's position loop follows
+   ``v_com,k = v_e,k-1``. (A sequential implementation delays the environment's reaction to the
+   coupling; in the loop through the device that is the same one-sample delay, and for an
+   object pinned by a rigid constraint it is the only place a delay can act.) ``delay=False``
+   is the implicit (combined) implementation.
 4. **Device**: the actuator force is held over the sample (zero-order hold) and the linear
    chain, with the hand attached to the handle, is integrated *exactly* by the matrix
    exponential over ``substeps`` equal sub-steps; what is not linear is held over each
-   sub-step: optional Coulomb friction ``-F_c sat(v_n / v_s)`` at the actuator mass
-   (regularized with ``v_s`` small enough that the held friction force cannot reverse the
-   velocity within a sub-step) and the hand set-point of the operator's intent.
+   sub-step: optional Coulomb friction ``-F_c sat(v_n / v_s)`` at the actuator mass and the
+   hand set-point of the operator's intent. The friction is regularized: below
+   ``v_s = max(0.1 mm/s, 4 F_c h / m_n)`` it acts as a viscous damper ``F_c / v_s``, with
+   ``v_s`` large enough that the force held over a sub-step ``h`` cannot reverse the actuator's
+   velocity (so that it stays a dissipation, not a numerical oscillator); the experiments'
+   results change by at most one sweep step with four times as many sub-steps.
 
 Everything is vectorized over a *batch* of trials that share the device, human and scene and
 differ in the coupling gains (a gain sweep is one call), and the time loop is compiled with
@@ -59,7 +65,7 @@ from .environment import Scene, penalty_step, project_out
 from .human import GRASPS, Grasp, Intent
 
 __all__ = ["Setup", "Result", "CHANNELS", "simulate", "discrete_plant", "stability_verdict", "Verdict",
-           "mechanical_energy"]
+           "mechanical_energy", "pinned_loop_radius"]
 
 DISPLAYS = ("impedance", "admittance")
 ENVIRONMENTS = ("impedance", "admittance")
@@ -527,6 +533,11 @@ def stability_verdict(result: Result, *, after: float = 0.0, window: float = 0.5
     event at ``after`` seconds, is taken as an instability; ``growth`` reports the ratio of
     the final amplitude to the amplitude in the first window after the event (> 1: growing).
 
+    So ``stable`` means *stable and oscillation-free* by the end of the run, the criterion the
+    paper tuned its couplings by (section VI). A slowly decaying oscillation still above the
+    threshold at the end counts as not stable; ``growth < 1`` tells such a run from a growing
+    one, for a reader who wants the strict (linear) boundary instead.
+
     Returns a list of :class:`Verdict`, one per trial.
     """
     s = result.setup
@@ -560,3 +571,32 @@ def stability_verdict(result: Result, *, after: float = 0.0, window: float = 0.5
         growth = late / early if early > 0 else (math.inf if late > 0 else 1.0)
         out.append(Verdict(stable=bool(late <= thr), amplitude=late, threshold=thr, growth=growth, early=early))
     return out
+
+
+def pinned_loop_radius(device: Device, k_c: float, b_c: float, delay: bool = False) -> float:
+    """Spectral radius of the sampled impedance-display loop against a pinned object.
+
+    An exact, linear counterpart of the simulator's worst case (hands-off, ``O_e`` held by a
+    rigid constraint, no friction, no quantization): the chain is discretized with the exact
+    zero-order hold (:func:`discrete_plant`), the coupling force is
+    ``F_k = b_c (x_k - x_{k-1}) / T + k_c x_k`` from the actuator position ``x`` (eq. 6 with
+    ``v_e = 0`` and first-difference velocity), applied during the next sample, or one sample
+    later with ``delay``. The loop is stable iff the radius is below 1.
+    """
+    n = device.n
+    T = device.sample_time
+    Ad, Bd = discrete_plant(device, GRASPS["hands_off"], T)
+    bF = Bd[:, 0]
+    m = 2 * n + 2  # state: z, x_{k-1}, F_{k-1}
+    A = np.zeros((m, m))
+    gain = np.zeros(m)  # F_k as a row over the state
+    gain[n - 1] = b_c / T + k_c
+    gain[2 * n] = -b_c / T
+    if delay:
+        A[: 2 * n, : 2 * n] = Ad
+        A[: 2 * n, 2 * n + 1] = bF
+    else:
+        A[: 2 * n, :] = np.hstack([Ad, np.zeros((2 * n, 2))]) + np.outer(bF, gain)
+    A[2 * n, n - 1] = 1.0
+    A[2 * n + 1, :] = gain
+    return float(np.max(np.abs(np.linalg.eigvals(A))))

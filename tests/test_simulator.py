@@ -259,3 +259,26 @@ def test_verdict_needs_room_for_its_windows():
     res = simulate(s, [50e3, 100.0], progress=False)
     with pytest.raises(ValueError, match="too short"):
         stability_verdict(res, after=0.96, window=0.02)
+
+
+def test_simulator_matches_the_exact_pinned_loop_of_the_hbfd():
+    # The HBFD chain against a pinned object: the exact linear sampled loop's stability
+    # boundary (spectral radius 1) and the simulator's verdicts agree within 3 %.
+    from hapticlib.simulator import pinned_loop_radius
+
+    d = hbfd()
+
+    def boundary(f, lo, hi):
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if f(mid) < 1 else (lo, mid)
+        return 0.5 * (lo + hi)
+
+    bc_crit = boundary(lambda b: pinned_loop_radius(d, 20e3, b), 100.0, 2000.0)           # no delay: large b_c
+    kc_crit = boundary(lambda k: pinned_loop_radius(d, k, 100.0, delay=True), 1e3, 1e6)   # delay: k_c at b_c = 100
+    s = Setup(device=d, display="impedance", environment="admittance", scene=slot(offset=1e-4), duration=8.0,
+              encoder_resolution=0.0, force_resolution=0.0, substeps=1)
+    res = simulate(s, [[20e3, 0.97 * bc_crit], [20e3, 1.03 * bc_crit]], progress=False)
+    assert growth(res, 0) < 1 < growth(res, 1)
+    res = simulate(Setup(**{**s.__dict__, "delay": True}), [[0.97 * kc_crit, 100.0], [1.03 * kc_crit, 100.0]], progress=False)
+    assert growth(res, 0) < 1 < growth(res, 1)
