@@ -282,3 +282,28 @@ def test_simulator_matches_the_exact_pinned_loop_of_the_hbfd():
     assert growth(res, 0) < 1 < growth(res, 1)
     res = simulate(Setup(**{**s.__dict__, "delay": True}), [[0.97 * kc_crit, 100.0], [1.03 * kc_crit, 100.0]], progress=False)
     assert growth(res, 0) < 1 < growth(res, 1)
+
+
+def test_simulator_matches_the_exact_free_motion_loop_of_the_admittance_display():
+    # The admittance display in free motion with a rigid grasp (PD loop, load cell, coupling
+    # (17)): the exact linear sampled loop's smallest stable m_c and the simulator agree within
+    # 5 %, with and without the one-sample delay.
+    from hapticlib.simulator import free_motion_loop_radius
+
+    pd_loop = PDController(50e3, 100.0)
+    d = hbfd(1.2)
+    far = Scene(objects=(Disk((0.3, 0.3), 0.01),), radius=R)
+    for delay in (False, True):
+        lo, hi = 1.0, 40.0
+        for _ in range(50):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (lo, mid) if free_motion_loop_radius(d, GRASPS["rigid"], pd_loop, mid, 50 * mid, delay) < 1 else (mid, hi)
+        m_crit = 0.5 * (lo + hi)
+        s = Setup(device=d, display="admittance", environment="impedance", scene=far, grasp=GRASPS["rigid"],
+                  intent=Intent(waypoints=((0.0, 1e-3, 0.0),)), duration=12.0, controller=pd_loop, delay=delay,
+                  encoder_resolution=0.0, force_resolution=0.0, substeps=1)
+        res = simulate(s, [[0.95 * m_crit, 50 * 0.95 * m_crit], [1.05 * m_crit, 50 * 1.05 * m_crit]], progress=False)
+        v = res.channel("v_d")
+        q = v.shape[1] // 4
+        g = [np.abs(v[b, -q:]).max() / np.abs(v[b, q:2 * q]).max() for b in range(2)]
+        assert g[1] < 1 < g[0], (delay, m_crit, g)   # lighter than the exact boundary grows, heavier decays

@@ -16,15 +16,23 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def texts(path: Path):
+    """Per code cell: its stdout (chunks joined, as a kernel may flush it in pieces) and the
+    text/plain of its other outputs (figures excluded)."""
     nb = json.loads(path.read_text())
     out = []
     for i, cell in enumerate(nb["cells"]):
         if cell["cell_type"] != "code":
             continue
+        stdout, plain = [], []
         for o in cell.get("outputs", []):
-            t = o.get("text") if o.get("output_type") == "stream" else o.get("data", {}).get("text/plain")
-            if t is not None and "image/png" not in o.get("data", {}):
-                out.append((i, "".join(t) if isinstance(t, list) else t))
+            if o.get("output_type") == "stream" and o.get("name") == "stdout":
+                t = o.get("text", "")
+                stdout.append("".join(t) if isinstance(t, list) else t)
+            elif "image/png" not in o.get("data", {}) and "text/plain" in o.get("data", {}):
+                t = o["data"]["text/plain"]
+                plain.append("".join(t) if isinstance(t, list) else t)
+        if stdout or plain:
+            out.append((i, "".join(stdout) + "\n".join(plain)))
     return out
 
 
