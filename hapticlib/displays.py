@@ -97,15 +97,21 @@ def largest_gain(L, c0, a, c) -> np.ndarray:
 # ----------------------------------------------------------------------------------------------
 
 
+def _with_p22(P, c, pname: str, cname: str) -> np.ndarray:
+    """A copy of the two-port ``P (nw, 2, 2)`` with the one-port ``c (nw,)`` added to ``p22``."""
+    P = np.asarray(P, dtype=complex)
+    c = np.asarray(c, dtype=complex)
+    if P.shape[-2:] != (2, 2) or c.shape != P.shape[:-2]:
+        raise ValueError(f"{pname} must be (nw, 2, 2) and {cname} (nw,), got {P.shape} and {c.shape}")
+    out = P.copy()
+    out[..., 1, 1] += c
+    return out
+
+
 def impedance_interface(Y, Zc) -> np.ndarray:
     """The haptic interface admittance of eq. (7): ``Y`` with ``Y22 + 1/Z_ci``; ``(nw, 2, 2)``."""
-    Y = np.asarray(Y, dtype=complex)
     Zc = np.asarray(Zc, dtype=complex)
-    if Y.shape[-2:] != (2, 2) or Zc.shape != Y.shape[:-2]:
-        raise ValueError(f"Y must be (nw, 2, 2) and Zc (nw,), got {Y.shape} and {Zc.shape}")
-    out = Y.copy()
-    out[..., 1, 1] += 1.0 / Zc
-    return out
+    return _with_p22(Y, 1.0 / Zc, "Y", "Zc")
 
 
 def impedance_bound(Y) -> np.ndarray:
@@ -283,13 +289,7 @@ def _display_G(device: Device, controller: PDController, w, element=0, sign=+1.0
 
 def admittance_interface(G, ZcA) -> np.ndarray:
     """The haptic interface of eq. (19): ``G`` with ``G22 + Z_cA``; ``(nw, 2, 2)``."""
-    G = np.asarray(G, dtype=complex)
-    ZcA = np.asarray(ZcA, dtype=complex)
-    if G.shape[-2:] != (2, 2) or ZcA.shape != G.shape[:-2]:
-        raise ValueError(f"G must be (nw, 2, 2) and ZcA (nw,), got {G.shape} and {ZcA.shape}")
-    out = G.copy()
-    out[..., 1, 1] += ZcA
-    return out
+    return _with_p22(G, ZcA, "G", "ZcA")
 
 
 def admittance_bound(G) -> np.ndarray:

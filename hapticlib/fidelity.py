@@ -158,7 +158,7 @@ def rows(data_dir) -> list:
     R.append(Row("smallest (m_c1, b_c1) meeting (21), b_c/m_c = 50", "31 kg, 1550 N*s/m",
                  f"{da.mc_min:.2f} kg, {da.bc_min:.0f} N*s/m", "10 %",
                  _status(_within(da.mc_min, 31.0, 0.10), partly=_within(da.mc_min, 31.0, 0.25)),
-                 "a 16 % gap we could not explain; a boundary curve, not one pair (lightest off this ratio)"))
+                 f"a {1 - da.mc_min / 31.0:.0%} gap we could not explain; a boundary curve, not one pair (lightest off this ratio)"))
     R.append(Row("(31 kg, 1550) 'just exceeds' the bound", "meets (21)", f"meets (21): {ok_a1}", "qualitative",
                  _status(ok_a1), "admittance chapter"))
     from .experiments import admittance_worst_case
