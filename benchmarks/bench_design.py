@@ -30,10 +30,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-from hapticlib.device import hbfd  # noqa: E402
 from test_discretize import state_space  # noqa: E402  (the same independent python-control model the tests use)
-from hapticlib.discretize import backward_difference, frequency_grid  # noqa: E402
-from hapticlib.displays import design_impedance, kc_limits  # noqa: E402
+
+from hapticlib.design.impedance import design_impedance, kc_limits  # noqa: E402
+from hapticlib.model.device import hbfd  # noqa: E402
+from hapticlib.model.discretize import backward_difference, frequency_grid  # noqa: E402
 
 B_C = 100.0  # N*s/m
 N = 10_000  # grid points

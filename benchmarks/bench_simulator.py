@@ -17,11 +17,13 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
-from hapticlib.device import hbfd  # noqa: E402
-from hapticlib.environment import HalfPlane, Scene  # noqa: E402
-from hapticlib.human import GRASPS, Intent  # noqa: E402
-from hapticlib.simulator import Setup, simulate, stability_verdict  # noqa: E402
 from reference_loop import reference_run  # noqa: E402
+
+from hapticlib.model.device import hbfd  # noqa: E402
+from hapticlib.sim.environment import HalfPlane, Scene  # noqa: E402
+from hapticlib.sim.human import GRASPS, Intent  # noqa: E402
+from hapticlib.sim.simulator import Setup, simulate
+from hapticlib.sim.verdict import stability_verdict  # noqa: E402
 
 R = 0.005
 SLOT = Scene(objects=(HalfPlane((R, 0), (-1, 0)), HalfPlane((-R, 0), (1, 0))), radius=R)

@@ -24,23 +24,14 @@ import sys
 from pathlib import Path
 
 from . import __version__
-from .couplings import MassDamperCoupling, SpringDamperCoupling
-from .devicefile import load_device
-from .experiments import EXPERIMENTS, regenerate
-from .displays import (
-    PDController,
-    admittance_report,
-    design_admittance,
-    design_impedance,
-    impedance_report,
-)
-from .scenario import load_scenario, write_log_csv
+
+# The verbs import what they use when they run (hapticlib.design for design and zwidth, the
+# simulator and numba for simulate and experiments), so that a design starts as fast as numpy.
 
 EXIT_USAGE = 2
 EXIT_DIFFERS = 1
-DEFAULT_DATA = Path(__file__).resolve().parents[1] / "data"
-DEFAULT_DATA_NAME = "data/ of this repository"
-MAX_GRID = 1_000_000  # grid points: a (n, 4, 4) complex solve stays well under a GB
+DEFAULT_DATA = "data"
+MAX_GRID = 1_000_000  # grid points
 
 
 class UsageError(ValueError):
@@ -166,13 +157,17 @@ def build_parser() -> argparse.ArgumentParser:
                             "written: the fresh bytes are compared with the stored files, and the command exits "
                             "with status 1 naming every file that differs.")
     reg.add_argument("--check", action="store_true", help="compare instead of writing; exit 1 if any file differs")
-    reg.add_argument("--data", metavar="DIR", default=str(DEFAULT_DATA), help=f"the data folder (default {DEFAULT_DATA_NAME})")
-    reg.add_argument("--only", metavar="NAME", nargs="+", choices=list(EXPERIMENTS),
-                     help=f"only these experiments ({', '.join(EXPERIMENTS)}); the manifest is then left alone")
+    reg.add_argument("--data", metavar="DIR", default=DEFAULT_DATA,
+                     help="the data folder of the book (default: data/ in the current directory)")
+    reg.add_argument("--only", metavar="NAME", nargs="+",
+                     help="only these experiments (see hapticlib.report.experiments.EXPERIMENTS); the manifest is "
+                     "then left alone")
     return parser
 
 
 def _simulate(args) -> tuple[dict, str]:
+    from .io.scenario import load_scenario, write_log_csv
+
     scenario = load_scenario(args.scenario)
     out = args.out
     if out == "" or os.path.isdir(out):
@@ -204,9 +199,12 @@ def _simulate(args) -> tuple[dict, str]:
 
 
 def _experiments(args) -> tuple[dict, str, int]:
+    from .report.regenerate import regenerate
+
     data = Path(args.data)
     if not data.is_dir():
-        raise UsageError(f"--data {args.data!r}: no such directory, expected the data/ folder of the book")
+        raise UsageError(f"--data {args.data!r}: no such directory, expected the data/ folder of the book (run from "
+                         "the book's top folder, or give --data)")
     files = regenerate(data, check=args.check, names=args.only, progress=None)
     if args.check:
         status = EXIT_DIFFERS if files else 0
@@ -219,6 +217,12 @@ def _experiments(args) -> tuple[dict, str, int]:
 def _run(args) -> tuple[dict, str]:
     if args.verb == "simulate":
         return _simulate(args)
+    from .design.admittance import design_admittance
+    from .design.couplings import MassDamperCoupling, PDController, SpringDamperCoupling
+    from .design.impedance import design_impedance
+    from .design.zwidth import admittance_report, impedance_report
+    from .io.devicefile import load_device
+
     device = load_device(args.device)
     common = {"device": device.name, "wmin": args.wmin, "n": args.n}
     if args.verb == "design" and args.display == "impedance":
@@ -269,7 +273,7 @@ def main(argv=None) -> int:
             out, text, status = _experiments(args)
         else:
             out, text = _run(args)
-    except (ValueError, OSError, ArithmeticError) as exc:
+    except (ValueError, TypeError, OSError, ArithmeticError) as exc:
         message = " ".join(str(exc).split())
         print(f"error: {message}", file=sys.stderr)
         return EXIT_USAGE

@@ -8,9 +8,9 @@ coupling object of :mod:`hapticlib.couplings` and numpy: the compiled kernel of
 
 import numpy as np
 
-from hapticlib.couplings import ImpedanceCouplingImplementation, SpringDamperCoupling
-from hapticlib.environment import project_out
-from hapticlib.simulator import discrete_plant
+from hapticlib.design.couplings import ImpedanceCouplingImplementation, SpringDamperCoupling
+from hapticlib.sim.environment import project_out
+from hapticlib.sim.plant import discrete_plant
 
 
 def reference_run(setup, k_c, b_c):

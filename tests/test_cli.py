@@ -14,20 +14,14 @@ import sys
 from pathlib import Path
 
 import pytest
+from cli_helpers import assert_usage_error, call
 
-from hapticlib.cli import main
-from hapticlib.couplings import MassDamperCoupling, SpringDamperCoupling
-from hapticlib.devicefile import load_device
-from hapticlib.displays import (
-    PDController,
-    admittance_report,
-    design_admittance,
-    design_impedance,
-    impedance_report,
-)
-
-sys.path.insert(0, str(Path(__file__).parent))
-from cli_helpers import assert_usage_error, call  # noqa: E402
+from hapticlib import paper
+from hapticlib.design.admittance import design_admittance
+from hapticlib.design.couplings import MassDamperCoupling, PDController, SpringDamperCoupling
+from hapticlib.design.impedance import design_impedance
+from hapticlib.design.zwidth import admittance_report, impedance_report
+from hapticlib.io.devicefile import load_device
 
 HBFD_FILE = Path(__file__).resolve().parents[1] / "data" / "devices" / "hbfd.toml"
 HBFD = str(HBFD_FILE)
@@ -103,7 +97,7 @@ def test_design_impedance_json_agrees_with_library(cli_json, device):
     assert got["bc"] == 100.0
     assert got["kc_max"] == pytest.approx(ref.kc_max, rel=1e-12)
     # Section VI: k_c = 110 kN/m with b_c = 100 N*s/m "just barely exceeds" the bound.
-    assert 110e3 <= got["kc_max"] < 130e3
+    assert paper.KC1.accepts(got["kc_max"])
 
 
 def test_zwidth_impedance_json_agrees_with_library(cli_json, device):
@@ -113,9 +107,9 @@ def test_zwidth_impedance_json_agrees_with_library(cli_json, device):
     for key in ("k_max", "b_min", "m_min"):
         assert got[key] == pytest.approx(getattr(rep.figures, key), rel=1e-12), key
     # Section VI: k_max = 24.5 kN/m; free motion feels the device's 5 N*s/m and 5 kg (section V).
-    assert got["k_max"] == pytest.approx(24.5e3, rel=0.01)
-    assert got["b_min"] == pytest.approx(5.0, rel=0.02)
-    assert got["m_min"] == pytest.approx(5.0, rel=0.02)
+    assert paper.K_MAX.accepts(got["k_max"])
+    assert paper.B_MIN.accepts(got["b_min"])
+    assert paper.M_FREE_IMPEDANCE.accepts(got["m_min"])
 
 
 def test_design_admittance_json_agrees_with_library(cli_json, device):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.signal import lfilter
 
-from hapticlib.couplings import (
+from hapticlib.design.couplings import (
     AdmittanceCouplingImplementation,
     AlternateHybridCouplingImplementation,
     HybridCouplingImplementation,
@@ -12,7 +12,7 @@ from hapticlib.couplings import (
     MassDamperCoupling,
     SpringDamperCoupling,
 )
-from hapticlib.discretize import frequency_grid, z_of
+from hapticlib.model.discretize import frequency_grid, z_of
 
 T = 1e-3
 rng = np.random.default_rng(7)
@@ -140,10 +140,22 @@ def test_reset_and_state():
         (lambda: SpringDamperCoupling(0.0, 0.0), "both be zero"),
         (lambda: MassDamperCoupling(0.0, 100.0), "m_c"),
         (lambda: MassDamperCoupling(1.0, float("inf")), "b_c"),
-        (lambda: MassDamperCoupling("x", 1.0), "m_c must be a number"),
         (lambda: ImpedanceCouplingImplementation(SpringDamperCoupling(1.0, 1.0), 0.0), "sample_time"),
     ],
 )
 def test_bad_couplings(make, match):
     with pytest.raises(ValueError, match=match):
+        make()
+
+
+@pytest.mark.parametrize(
+    "make, match",
+    [
+        (lambda: MassDamperCoupling("x", 1.0), "m_c must be a number"),
+        (lambda: SpringDamperCoupling(None, 1.0), "k_c must be a number"),
+        (lambda: ImpedanceCouplingImplementation(MassDamperCoupling(1.0, 1.0), 1e-3), "coupling must be a SpringDamper"),
+    ],
+)
+def test_wrong_types(make, match):
+    with pytest.raises(TypeError, match=match):
         make()

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from hapticlib.device import (
+from hapticlib.model.device import (
     Device,
     damping_from_ratio,
     damping_matrix,
@@ -108,13 +108,28 @@ def test_measured_force_rows():
         (dict(damping=[1.0, 2.0]), "damping must have 1 values"),
         (dict(ground_damping=float("nan")), "ground_damping must be finite"),
         (dict(sample_time=0.0), "sample_time must be positive"),
-        (dict(masses=[1.0, "x"]), r"masses\[1\] must be a number"),
     ],
 )
 def test_device_rejects_bad_values(kwargs, match):
     base = dict(masses=[1.0, 2.0], stiffness=[1e3], damping=[1.0], ground_damping=1.0, sample_time=1e-3)
     base.update(kwargs)
     with pytest.raises(ValueError, match=match):
+        Device(**base)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(masses=[1.0, "x"]), r"masses\[1\] must be a number"),
+        (dict(masses=2.0), r"masses must be a list of numbers \(kg\), got 2.0"),
+        (dict(ground_damping="1"), r"ground_damping must be a number"),
+        (dict(name=3), r"name must be a string"),
+    ],
+)
+def test_device_rejects_wrong_types(kwargs, match):
+    base = dict(masses=[1.0, 2.0], stiffness=[1e3], damping=[1.0], ground_damping=1.0, sample_time=1e-3)
+    base.update(kwargs)
+    with pytest.raises(TypeError, match=match):
         Device(**base)
 
 

@@ -4,8 +4,8 @@ from pathlib import Path
 
 import pytest
 
-from hapticlib.device import Device, hbfd
-from hapticlib.devicefile import device_to_toml, load_device, parse_device
+from hapticlib.io.devicefile import device_to_toml, load_device, parse_device
+from hapticlib.model.device import Device, hbfd
 
 HBFD_FILE = Path(__file__).resolve().parents[1] / "data" / "devices" / "hbfd.toml"
 
@@ -103,14 +103,14 @@ def test_not_utf8(tmp_path):
 
 def test_unreadable(tmp_path, monkeypatch):
     """A permission error becomes a ValueError (simulated: chmod does not stop root)."""
-    import hapticlib.devicefile as devicefile
+    import hapticlib.io.files as files
 
     def denied(path, *args, **kwargs):
         raise PermissionError(13, "Permission denied", str(path))
 
     path = tmp_path / "secret.toml"
     path.write_text(device_to_toml(hbfd()), encoding="utf-8")
-    monkeypatch.setattr(devicefile, "open", denied, raising=False)
+    monkeypatch.setattr(files, "open", denied, raising=False)
     with pytest.raises(ValueError, match=r"secret\.toml: cannot read device file \(Permission denied\)"):
         load_device(path)
 
@@ -168,16 +168,22 @@ def _toml_value(v):
     return repr(float(v)) if isinstance(v, float) else repr(v)
 
 
-@pytest.mark.parametrize("changes, pattern", BAD.values(), ids=BAD.keys())
-def test_bad_file(tmp_path, changes, pattern):
+#: Cases of a value of the wrong type: a TypeError (the rest are ValueErrors).
+TYPE_ERRORS = {"string-number", "string-in-list", "bool-number", "number-not-list", "table-not-list", "name-not-string"}
+
+
+@pytest.mark.parametrize("case", BAD)
+def test_bad_file(tmp_path, case):
     """Each bad file fails with a message naming the file and the key; the file is untouched."""
+    changes, pattern = BAD[case]
+    kind = TypeError if case in TYPE_ERRORS else ValueError
     text = "".join(f"{k} = {_toml_value(v)}\n" for k, v in with_(**changes).items())
     path = tmp_path / "bad.toml"
     path.write_text(text, encoding="utf-8")
     before = (path.read_bytes(), path.stat().st_mtime_ns, sorted(tmp_path.iterdir()))
-    with pytest.raises(ValueError, match=r"bad\.toml: " + pattern):
+    with pytest.raises(kind, match=r"bad\.toml: " + pattern):
         load_device(path)
     assert (path.read_bytes(), path.stat().st_mtime_ns, sorted(tmp_path.iterdir())) == before
     # the same dict, already parsed, fails the same way
-    with pytest.raises(ValueError, match=r"<string>: " + pattern):
+    with pytest.raises(kind, match=r"<string>: " + pattern):
         parse_device(with_(**changes))

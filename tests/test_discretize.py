@@ -4,8 +4,8 @@ import control
 import numpy as np
 import pytest
 
-from hapticlib.device import Device, damping_matrix, hbfd, mass_matrix, measured_force_row, stiffness_matrix
-from hapticlib.discretize import (
+from hapticlib.model.device import Device, damping_matrix, hbfd, mass_matrix, measured_force_row, stiffness_matrix
+from hapticlib.model.discretize import (
     backward_difference,
     continuous_admittance,
     continuous_measured_force,

@@ -1,37 +1,34 @@
 """Impedance and admittance displays: bounds (9), (21), designs, impedance range."""
 
-import sys
-from pathlib import Path
 
 import control as ct
 import numpy as np
 import pytest
+from test_discretize import freq_resp, state_space
 
-from hapticlib.couplings import MassDamperCoupling, SpringDamperCoupling
-from hapticlib.device import Device, hbfd
-from hapticlib.discretize import discrete_admittance, discrete_measured_force, frequency_grid, tustin_s
-from hapticlib.displays import (
-    PDController,
+from hapticlib import paper
+from hapticlib.design.admittance import (
     admittance_boundary,
     admittance_display,
     admittance_interface,
-    admittance_zwidth,
     admittance_Yp,
+    admittance_zwidth,
     design_admittance,
+)
+from hapticlib.design.couplings import MassDamperCoupling, PDController, SpringDamperCoupling, largest_gain
+from hapticlib.design.impedance import (
     design_impedance,
     impedance_boundary,
     impedance_interface,
     impedance_Yp,
     impedance_zwidth,
-    largest_gain,
-    zwidth_figures,
 )
-from hapticlib.twoport import llewellyn, p22_bound
+from hapticlib.design.zwidth import zwidth_figures
+from hapticlib.model.device import Device, hbfd
+from hapticlib.model.discretize import discrete_admittance, discrete_measured_force, frequency_grid, tustin_s
+from hapticlib.model.twoport import llewellyn, p22_bound
 
-sys.path.insert(0, str(Path(__file__).parent))
-from test_discretize import freq_resp, state_space  # noqa: E402
-
-PD = PDController(50e3, 100.0)
+PD = PDController(paper.KP.value, paper.KD.value)
 
 
 def stable_impedance(device, k_c, b_c, wmin=1.0, n=10_000):
@@ -95,12 +92,12 @@ def test_impedance_design_against_brute_force(b4, b_c):
 
 def test_impedance_design_paper_numbers():
     # Section VI: k_c1 = 110 kN/m with b_c = 100 "just barely exceeds" the bound (b4 = 5)
-    assert stable_impedance(hbfd(5.0), 110e3, 100.0)
-    r5 = design_impedance(hbfd(5.0), 100.0)
-    assert 110e3 <= r5.kc_max < 1.1 * 110e3
+    assert stable_impedance(hbfd(paper.B4.value), paper.KC1.value, paper.BC1.value)
+    r5 = design_impedance(hbfd(paper.B4.value), paper.BC1.value)
+    assert paper.KC1.accepts(r5.kc_max)
     # "b4 = 1.2 N s/m ... would have yielded k_c = 50 kN/m"
-    r12 = design_impedance(hbfd(1.2), 100.0)
-    assert abs(r12.kc_max / 50e3 - 1) < 0.05
+    r12 = design_impedance(hbfd(paper.B4_HINDSIGHT.value), paper.BC1.value)
+    assert paper.KC_HINDSIGHT.accepts(r12.kc_max)
 
 
 def test_impedance_boundary_matches_the_design():
@@ -117,13 +114,14 @@ def test_impedance_zwidth_paper_numbers():
     d = hbfd()
     w = frequency_grid(d.sample_time, 1.0, 1000)
     Y = discrete_admittance(d, w)
-    Zc = SpringDamperCoupling(50e3, 100.0).impedance(w, d.sample_time)
+    Zc = SpringDamperCoupling(paper.KC2.value, paper.BC1.value).impedance(w, d.sample_time)
     f = zwidth_figures(w, *impedance_zwidth(Y, Zc))
-    assert f.k_max == pytest.approx(24.5e3, rel=0.01)
-    assert f.b_min == pytest.approx(5.0, rel=0.01)
+    assert paper.K_MAX.accepts(f.k_max)
+    assert paper.B_MIN.accepts(f.b_min)
+    assert paper.M_FREE_IMPEDANCE.accepts(f.m_min)
     assert f.m_min == pytest.approx(d.total_mass, rel=0.01)
     # k_max is the series stiffness of the coupling and the device's springs
-    series = 1 / (1 / 50e3 + sum(1 / k for k in d.stiffness))
+    series = 1 / (1 / paper.KC2.value + sum(1 / k for k in d.stiffness))
     assert f.k_max == pytest.approx(series, rel=1e-3)
 
 
@@ -183,7 +181,7 @@ def test_G_limits_of_the_position_loop():
     Ginf = admittance_display(Y, Fm, 1e12 * np.ones(w.size))
     held = Device(d.masses[:-1], d.stiffness[:-1], d.damping[:-1], 0.0, T)  # last spring to ground
     s = tustin_s(w, T)
-    from hapticlib.device import damping_matrix, mass_matrix, stiffness_matrix
+    from hapticlib.model.device import damping_matrix, mass_matrix, stiffness_matrix
 
     K = stiffness_matrix(held)
     K[-1, -1] += d.stiffness[-1]
@@ -205,10 +203,10 @@ def test_admittance_design_against_brute_force(ratio):
 
 def test_admittance_design_paper_numbers():
     d = hbfd()
-    assert stable_admittance(d, 31.0, 1550.0)      # (m_c1, b_c1) meets (21), section VI
-    assert not stable_admittance(d, 8.0, 400.0)    # the experimental pair does not
-    r = design_admittance(d, PD, 50.0)
-    assert r.mc_min <= 31.0
+    assert stable_admittance(d, paper.MC1.value, paper.BC1_ADMITTANCE.value)     # (m_c1, b_c1) meets (21)
+    assert not stable_admittance(d, paper.MC2.value, paper.BC2_ADMITTANCE.value)  # the experimental pair does not
+    r = design_admittance(d, PD, paper.BC1_ADMITTANCE.value / paper.MC1.value)
+    assert r.mc_min <= paper.MC1.value and paper.MC1.status(r.mc_min) == "partly"  # a 14 % gap, see the chapter
 
 
 def test_admittance_boundary_against_brute_force():
@@ -245,8 +243,8 @@ def test_admittance_zwidth_free_motion():
     G = admittance_display(Y, discrete_measured_force(d, w), PD.gain(w, T))
     f = zwidth_figures(w, *admittance_zwidth(G, MassDamperCoupling(8.0, 400.0).impedance(w, T)))
     fi = zwidth_figures(w, *impedance_zwidth(Y, SpringDamperCoupling(50e3, 100.0).impedance(w, T)))
-    assert f.m_min == pytest.approx(8.0, rel=0.05)
-    assert abs(f.b_min) < 0.5
+    assert paper.M_FREE_ADMITTANCE.accepts(f.m_min)
+    assert paper.B_FREE_ADMITTANCE.accepts(f.b_min)
     assert f.k_max == pytest.approx(fi.k_max, rel=1e-3)
 
 

@@ -8,8 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hapticlib import experiments as ex
-from hapticlib.logs import atomic_write, csv_bytes, read_csv, sha256
+from hapticlib.io.logs import atomic_write, csv_bytes, read_csv, sha256
+from hapticlib.report import experiments as ex
+from hapticlib.report.regenerate import build
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 
@@ -38,7 +39,7 @@ def test_every_log_has_a_sidecar_that_says_what_produced_it():
 
 
 def test_regenerating_one_experiment_gives_the_stored_bytes(tmp_path):
-    fresh = ex.build(["exploration"], progress=False)
+    fresh = build(["exploration"], progress=False)
     assert len(fresh) == 4
     for b in fresh:
         assert b.csv == (DATA / "experiments" / b.csv_name).read_bytes(), b.csv_name

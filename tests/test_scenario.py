@@ -19,18 +19,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_helpers import assert_usage_error, call
 
-import hapticlib.scenario
-from hapticlib.cli import main
-from hapticlib.device import hbfd
-from hapticlib.displays import PDController
-from hapticlib.environment import ConvexPolygon, Disk, HalfPlane, Scene, signed_distance
-from hapticlib.human import GRASPS, Grasp, Intent
-from hapticlib.scenario import MAX_SAMPLES, Scenario, load_scenario, parse_scenario
-from hapticlib.simulator import Setup, simulate, stability_verdict
-
-sys.path.insert(0, str(Path(__file__).parent))
-from cli_helpers import assert_usage_error, call  # noqa: E402
+import hapticlib.io.logs
+import hapticlib.io.scenario
+from hapticlib.design.couplings import PDController
+from hapticlib.io.scenario import MAX_SAMPLES, Scenario, load_scenario, parse_scenario
+from hapticlib.model.device import hbfd
+from hapticlib.sim.environment import ConvexPolygon, Disk, HalfPlane, Scene, signed_distance
+from hapticlib.sim.human import GRASPS, Grasp, Intent
+from hapticlib.sim.simulator import Setup, simulate
+from hapticlib.sim.verdict import stability_verdict
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO_DIR = ROOT / "data" / "scenarios"
@@ -151,8 +150,8 @@ def test_cli_log_and_json_agree_with_the_library(capsys, tmp_path, runs, path):
     header, data = read_csv(log)
     assert header == ["t_s", *result.column_names()]
     assert data.shape == (s.setup.n_steps, 17)
-    np.testing.assert_allclose(data[:, 0], result.t, rtol=1e-9, atol=0)
-    np.testing.assert_allclose(data[:, 1:], result.log[0], rtol=1e-9, atol=0)
+    np.testing.assert_allclose(data[:, 0], result.t, rtol=5e-7, atol=0)  # seven significant digits
+    np.testing.assert_allclose(data[:, 1:], result.log[0], rtol=5e-7, atol=1e-300)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["log.csv"]
 
 
@@ -174,9 +173,9 @@ def test_cli_in_subprocess_is_byte_identical(tmp_path):
     assert ("UNSTABLE" if not got["stable"] else "stable") in text
     with pytest.raises(json.JSONDecodeError):
         json.loads(text)
-    # fixed formatting: every value is %.9e
+    # fixed formatting: every value is %.6e, the format of every log of the package
     row = (tmp_path / "a.csv").read_text(encoding="ascii").splitlines()[1]
-    assert all(re.fullmatch(r"-?\d\.\d{9}e[+-]\d\d", v) for v in row.split(","))
+    assert all(re.fullmatch(r"-?\d\.\d{6}e[+-]\d\d", v) for v in row.split(","))
 
 
 def test_cli_replaces_an_existing_log_and_keeps_its_mode(capsys, tmp_path):
@@ -195,11 +194,10 @@ def test_a_failing_write_leaves_the_old_log(capsys, tmp_path, monkeypatch):
     log = tmp_path / "log.csv"
     log.write_bytes(b"precious\n")
 
-    def boom(fh, *args, **kwargs):
-        fh.write(b"1.0,2.0\n")
+    def boom(fd):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(hapticlib.scenario.np, "savetxt", boom)
+    monkeypatch.setattr(hapticlib.io.logs.os, "fsync", boom)
     assert_usage_error(*call(capsys, ["simulate", SCENARIO_DIR / "exploration.toml", "--out", log]),
                        "log.csv", "no space left")
     assert log.read_bytes() == b"precious\n"
@@ -406,7 +404,7 @@ def test_bad_scenario(capsys, workdir, case):
     before = snapshot(workdir)
     assert_usage_error(*call(capsys, ["simulate", path, "--out", workdir / "log.csv"]), "scenario.toml", *needles)
     assert snapshot(workdir) == before  # the old log byte for byte, and no new file
-    with pytest.raises(ValueError, match=re.escape(str(path))):
+    with pytest.raises((ValueError, TypeError), match=re.escape(str(path))):
         load_scenario(path)
 
 
@@ -492,7 +490,7 @@ def test_device_path_is_relative_to_the_scenario(tmp_path, monkeypatch):
 
 
 def test_the_format_in_the_module_docstring_is_a_valid_scenario():
-    text = textwrap.dedent(hapticlib.scenario.__doc__.split("units::\n")[1].split("\nRequired:")[0])
+    text = textwrap.dedent(hapticlib.io.scenario.__doc__.split("units::\n")[1].split("\nRequired:")[0])
     s = parse_scenario(text, source="doc.toml", base_dir=SCENARIO_DIR)
     assert s.gains == (50e3, 100.0) and s.setup.device.ground_damping == 1.2
     # the admittance display: the [controller] uncommented, m_c for k_c

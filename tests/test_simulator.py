@@ -8,21 +8,21 @@
 - Energy bookkeeping of the exact integration.
 """
 
-import sys
-from pathlib import Path
+
+import dataclasses
 
 import numpy as np
 import pytest
 from scipy.linalg import expm
 from scipy.signal import cont2discrete
 
-from hapticlib.device import Device, damping_matrix, hbfd
-from hapticlib.displays import PDController
-from hapticlib.environment import Disk, HalfPlane, Scene
-from hapticlib.human import GRASPS, Grasp, Intent
-from hapticlib.simulator import Result, Setup, discrete_plant, mechanical_energy, simulate, stability_verdict
-
-sys.path.insert(0, str(Path(__file__).parent))
+from hapticlib.design.couplings import PDController
+from hapticlib.model.device import Device, damping_matrix, hbfd
+from hapticlib.sim.environment import Disk, HalfPlane, Scene
+from hapticlib.sim.human import GRASPS, Grasp, Intent
+from hapticlib.sim.plant import discrete_plant, mechanical_energy
+from hapticlib.sim.simulator import Result, Setup, simulate
+from hapticlib.sim.verdict import stability_verdict
 
 T = 1e-3
 R = 0.005
@@ -154,7 +154,7 @@ def test_exact_integration_dissipates_energy_to_rounding():
 
 
 def _K(d):
-    from hapticlib.device import stiffness_matrix
+    from hapticlib.model.device import stiffness_matrix
 
     return stiffness_matrix(d)
 
@@ -264,7 +264,7 @@ def test_verdict_needs_room_for_its_windows():
 def test_simulator_matches_the_exact_pinned_loop_of_the_hbfd():
     # The HBFD chain against a pinned object: the exact linear sampled loop's stability
     # boundary (spectral radius 1) and the simulator's verdicts agree within 3 %.
-    from hapticlib.simulator import pinned_loop_radius
+    from hapticlib.sim.exact import pinned_loop_radius
 
     d = hbfd()
 
@@ -280,7 +280,7 @@ def test_simulator_matches_the_exact_pinned_loop_of_the_hbfd():
               encoder_resolution=0.0, force_resolution=0.0, substeps=1)
     res = simulate(s, [[20e3, 0.97 * bc_crit], [20e3, 1.03 * bc_crit]], progress=False)
     assert growth(res, 0) < 1 < growth(res, 1)
-    res = simulate(Setup(**{**s.__dict__, "delay": True}), [[0.97 * kc_crit, 100.0], [1.03 * kc_crit, 100.0]], progress=False)
+    res = simulate(dataclasses.replace(s, delay=True), [[0.97 * kc_crit, 100.0], [1.03 * kc_crit, 100.0]], progress=False)
     assert growth(res, 0) < 1 < growth(res, 1)
 
 
@@ -288,7 +288,7 @@ def test_simulator_matches_the_exact_free_motion_loop_of_the_admittance_display(
     # The admittance display in free motion with a rigid grasp (PD loop, load cell, coupling
     # (17)): the exact linear sampled loop's smallest stable m_c and the simulator agree within
     # 5 %, with and without the one-sample delay.
-    from hapticlib.simulator import free_motion_loop_radius
+    from hapticlib.sim.exact import free_motion_loop_radius
 
     pd_loop = PDController(50e3, 100.0)
     d = hbfd(1.2)

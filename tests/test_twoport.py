@@ -7,14 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hapticlib import twoport as tp
-from hapticlib.twoport import (
-    convert,
-    edwards_sinsky_mu,
-    is_passive_oneport,
-    llewellyn,
-    scattering,
-)
+from hapticlib.model import twoport as tp
+from hapticlib.model.twoport import convert, edwards_sinsky_mu, is_passive_oneport, llewellyn, scattering
 
 FORMS = ["Z", "Y", "H", "G"]
 W = np.logspace(-2, 4, 200)  # rad/s
@@ -265,7 +259,7 @@ def test_is_passive_oneport():
     assert is_passive_oneport(1 / (3.0 + s * 0.2)).all()  # admittance
     assert is_passive_oneport(s * 0.2).all()  # lossless, on the boundary
     assert not is_passive_oneport(-0.1 + s * 0.2).any()
-    assert is_passive_oneport(-1e-14 + 1j).all() and not is_passive_oneport(-1e-14 + 1j, rtol=0).any()
+    assert is_passive_oneport(-1e-14 + 1j).all() and not is_passive_oneport(-1e-14 + 1j, rtol=1e-15).any()
 
 
 # --------------------------------------------------------------------------- bad input
@@ -307,16 +301,18 @@ def test_zero_pivot_names_forms_and_index():
         tp.z2y(Zs.reshape(2, 5, 2, 2))
 
 
-def test_negative_rtol():
-    with pytest.raises(ValueError, match="rtol must be >= 0"):
-        llewellyn(np.eye(2), rtol=-1e-3)
-    with pytest.raises(ValueError, match="rtol must be >= 0"):
-        is_passive_oneport(1.0, rtol=-1)
+@pytest.mark.parametrize("rtol", [-1e-3, 0.0, 2e-3, 1e6])
+def test_rtol_outside_its_range(rtol):
+    """A tolerance of 1e6 would call an active two-port stable: only (0, 1e-3] is accepted."""
+    with pytest.raises(ValueError, match=r"rtol must be in \(0, 0.001\]"):
+        llewellyn(np.eye(2), rtol=rtol)
+    with pytest.raises(ValueError, match=r"rtol must be in \(0, 0.001\]"):
+        is_passive_oneport(1.0, rtol=rtol)
 
 
-@pytest.mark.parametrize("z0", [0.0, -1.0, np.inf, 1 + 1j])
-def test_bad_z0(z0):
-    with pytest.raises(ValueError, match="z0 must be a positive finite real"):
+@pytest.mark.parametrize("z0, kind", [(0.0, ValueError), (-1.0, ValueError), (np.inf, ValueError), (1 + 1j, TypeError)])
+def test_bad_z0(z0, kind):
+    with pytest.raises(kind, match="z0 must be"):
         scattering(np.eye(2), z0=z0)
 
 

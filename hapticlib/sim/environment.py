@@ -36,6 +36,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
+from .. import _checks, paper
+
 __all__ = [
     "HalfPlane",
     "Disk",
@@ -49,8 +51,8 @@ __all__ = [
     "project_out",
 ]
 
-K_OBJ = 500e3  # N/m, section VI
-M_E = 0.02  # kg, section VI
+K_OBJ = paper.K_OBJ.value  # N/m, section VI
+M_E = paper.M_E.value  # kg, section VI
 
 MAX_CONTACTS = 16
 
@@ -63,8 +65,8 @@ class HalfPlane:
     normal: tuple
 
     def __post_init__(self):
-        p = _vec("point", self.point)
-        n = _vec("normal", self.normal)
+        p = _checks.pair("point", self.point, "m")
+        n = _checks.pair("normal", self.normal)
         norm = math.hypot(*n)
         if norm == 0:
             raise ValueError("a half-plane normal must be non-zero, got (0, 0)")
@@ -80,11 +82,8 @@ class Disk:
     radius: float
 
     def __post_init__(self):
-        object.__setattr__(self, "center", _vec("center", self.center))
-        r = float(self.radius)
-        if not math.isfinite(r) or r <= 0:
-            raise ValueError(f"a disk radius must be positive and finite, got {self.radius!r}")
-        object.__setattr__(self, "radius", r)
+        object.__setattr__(self, "center", _checks.pair("center", self.center, "m"))
+        object.__setattr__(self, "radius", _checks.number("radius", self.radius, "m", positive=True))
 
 
 @dataclass(frozen=True)
@@ -94,29 +93,19 @@ class ConvexPolygon:
     vertices: tuple
 
     def __post_init__(self):
-        v = np.asarray(self.vertices, dtype=float)
-        if v.ndim != 2 or v.shape[1] != 2 or v.shape[0] < 3:
-            raise ValueError(f"a polygon needs at least 3 vertices of 2 coordinates, got shape {v.shape}")
-        if not np.all(np.isfinite(v)):
-            raise ValueError("polygon vertices must be finite")
+        if isinstance(self.vertices, (str, bytes)) or not isinstance(self.vertices, (list, tuple, np.ndarray)):
+            raise TypeError(f"vertices must be a list of [x, y] pairs (m), got {self.vertices!r}")
+        if len(self.vertices) < 3:
+            raise ValueError(f"vertices must be a list of at least 3 [x, y] pairs (m), got {list(self.vertices)!r}")
+        v = np.array([_checks.pair(f"vertices[{i}]", p, "m") for i, p in enumerate(self.vertices)])
         area2 = np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1])
         if area2 < 0:
             v = v[::-1]
         e = np.roll(v, -1, axis=0) - v
         cross = e[:, 0] * np.roll(e[:, 1], -1) - e[:, 1] * np.roll(e[:, 0], -1)
         if abs(area2) == 0 or np.any(cross <= 0):
-            raise ValueError("polygon vertices must form a strictly convex polygon")
+            raise ValueError("vertices must form a strictly convex polygon")
         object.__setattr__(self, "vertices", tuple(map(tuple, v.tolist())))
-
-
-def _vec(name, v) -> tuple:
-    try:
-        a = tuple(float(x) for x in v)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a pair of numbers, got {v!r}") from None
-    if len(a) != 2 or not all(math.isfinite(x) for x in a):
-        raise ValueError(f"{name} must be a pair of finite numbers, got {v!r}")
-    return a
 
 
 @dataclass(frozen=True)
@@ -130,15 +119,11 @@ class Scene:
 
     def __post_init__(self):
         objs = tuple(self.objects)
-        for o in objs:
-            if not isinstance(o, (HalfPlane, Disk, ConvexPolygon)):
-                raise ValueError(f"objects must be HalfPlane, Disk or ConvexPolygon, got {type(o).__name__}")
+        for i, o in enumerate(objs):
+            _checks.instance(f"objects[{i}]", o, (HalfPlane, Disk, ConvexPolygon), "HalfPlane, Disk or ConvexPolygon")
         object.__setattr__(self, "objects", objs)
-        for name in ("radius", "k_obj", "m_e"):
-            x = float(getattr(self, name))
-            if not math.isfinite(x) or x <= 0:
-                raise ValueError(f"{name} must be positive and finite, got {getattr(self, name)!r}")
-            object.__setattr__(self, name, x)
+        for name, unit in (("radius", "m"), ("k_obj", "N/m"), ("m_e", "kg")):
+            object.__setattr__(self, name, _checks.number(name, getattr(self, name), unit, positive=True))
 
     def arrays(self):
         """``(halfplanes, circles, poly_vertices, poly_offsets)`` for the compiled routines."""
@@ -229,9 +214,9 @@ def contacts(x, y, r, hp, ci, pv, po, normals, depths):
 
 @njit(cache=True)
 def penalty_step(ax, ay, c, k_obj, r, hp, ci, pv, po):
-    """Solve ``x = a + c f_w(x)`` for the massless ``O_e`` against penalty walls.
+    """Solve ``x = a + c f_w(x)`` for the massless ``O_e`` against penalty walls, eq. (29).
 
-    ``f_w(x) = k_obj Σ pen_i(x) n_i`` is the force of the walls on ``O_e``; ``c > 0`` is the
+    ``f_w(x) = k_obj Σ pen_i(x) n_i`` is the force of the walls on ``O_e`` (Hooke's law, eq. 29); ``c > 0`` is the
     compliance of the coupling over one sample (m/N). Returns ``(x, y, fwx, fwy)``.
     """
     normals = np.zeros((MAX_CONTACTS, 2))
@@ -295,7 +280,8 @@ def project_out(x, y, r, hp, ci, pv, po):
 
 def signed_distance(scene: Scene, point) -> float:
     """Smallest signed distance from ``point`` to the scene's objects (``inf`` if none)."""
-    x, y = _vec("point", point)
+    _checks.instance("scene", scene, Scene)
+    x, y = _checks.pair("point", point, "m")
     hp, ci, pv, po = scene.arrays()
     normals = np.zeros((MAX_CONTACTS, 2))
     depths = np.zeros(MAX_CONTACTS)

@@ -27,33 +27,32 @@ experiments (section VI), with values fixed here before any result was seen and 
   and the results versus the assumed Coulomb friction;
 * exploration runs on a 2-D scene for each of the four architectures.
 
-``python -m hapticlib experiments regenerate`` rewrites every log; ``--check`` recomputes them
-and compares the bytes with the stored files.
+Each experiment returns its logs as :class:`Log` records; :mod:`hapticlib.report.regenerate`
+writes them with their provenance (``python -m hapticlib experiments regenerate``; ``--check``
+recomputes them and compares the bytes with the stored files).
 """
 
 from __future__ import annotations
 
-import dataclasses
 import itertools
 import math
-import sys
-from dataclasses import dataclass
-from pathlib import Path
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import __version__
-from .device import Device, hbfd
-from .displays import PDController
-from .environment import ConvexPolygon, Disk, HalfPlane, Scene
-from .human import GRASPS, Grasp, Intent
-from .logs import csv_bytes, json_bytes, sha256
-from .simulator import CHANNELS, Setup, simulate, stability_verdict
+from .. import paper
+from ..design.couplings import PDController
+from ..model.device import Device, hbfd
+from ..sim.environment import ConvexPolygon, Disk, HalfPlane, Scene
+from ..sim.human import GRASPS, Grasp, Intent
+from ..sim.simulator import CHANNELS, Setup, simulate
+from ..sim.verdict import stability_verdict
 
 __all__ = [
     "TRUE_GROUND_DAMPING",
     "COULOMB",
     "SEED",
+    "Log",
     "true_device",
     "design_device",
     "impedance_worst_case",
@@ -63,18 +62,15 @@ __all__ = [
     "largest_stable",
     "smallest_stable",
     "EXPERIMENTS",
-    "build",
-    "regenerate",
-    "describe_setup",
 ]
 
-TRUE_GROUND_DAMPING = 1.2  # N·s/m, the paper's hindsight b4
+TRUE_GROUND_DAMPING = paper.B4_HINDSIGHT.value  # N·s/m, the paper's hindsight b4
 COULOMB = 1.0  # N at the actuator mass: an assumption (the paper gives no value)
 SEED = 1998
 RADIUS = 0.005  # m, O_e
-B_C_IMPEDANCE = 100.0  # N·s/m, both of the paper's impedance couplings
-RATIO = 50.0  # 1/s, b_c/m_c of both of the paper's admittance couplings
-PD = PDController(50e3, 100.0)
+B_C_IMPEDANCE = paper.BC1.value  # N·s/m, both of the paper's impedance couplings
+RATIO = paper.BC1_ADMITTANCE.value / paper.MC1.value  # 1/s, b_c/m_c of both of the paper's admittance couplings
+PD = PDController(paper.KP.value, paper.KD.value)
 KC_SWEEP = np.arange(10e3, 400e3 + 1.0, 5e3)  # N/m
 MC_SWEEP = np.arange(0.5, 20.0 + 1e-9, 0.5)  # kg
 FRICTION_LEVELS = (0.0, 0.05, 0.1, 0.2, 0.5, 1.0)  # N
@@ -85,7 +81,7 @@ EVENT = 0.5  # s: release (impedance) or end of the push (admittance)
 
 def true_device() -> Device:
     """The simulated HBFD: the paper's model with its hindsight rigid-body damping."""
-    return hbfd(ground_damping=TRUE_GROUND_DAMPING).replace(name="HBFD stand-in (b4 = 1.2 N·s/m)")
+    return hbfd(ground_damping=TRUE_GROUND_DAMPING).replace(name=f"HBFD stand-in (b4 = {TRUE_GROUND_DAMPING:g} N·s/m)")
 
 
 def design_device() -> Device:
@@ -149,35 +145,29 @@ def smallest_stable(values, stable) -> float:
     return float(values[i + 1]) if i + 1 < len(values) else math.nan
 
 
-# ----------------------------------------------------------------------------------------------
-# Provenance
-# ----------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Log:
+    """One log of an experiment: a table and what produced it.
 
+    Attributes
+    ----------
+    columns : list of str
+        Column names with SI units.
+    rows : ndarray, shape ``(n, len(columns))``
+    description : str
+        One sentence: what the rows are.
+    setup : Setup or None
+        The simulation set-up (every parameter goes into the sidecar).
+    extra : dict
+        Further provenance for the sidecar (gains of a trace, the push of a sweep, ...).
+    """
 
-def _jsonable(x):
-    if dataclasses.is_dataclass(x):
-        d = {"type": type(x).__name__}
-        d.update({f.name: _jsonable(getattr(x, f.name)) for f in dataclasses.fields(x)})
-        return d
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    if isinstance(x, (np.floating, float)):
-        return float(x) if math.isfinite(x) else None
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    return x
+    columns: list
+    rows: np.ndarray
+    description: str
+    setup: Setup | None = None
+    extra: dict = field(default_factory=dict)
 
-
-def describe_setup(setup: Setup) -> dict:
-    """Every parameter of a simulation set-up, as plain JSON types."""
-    return _jsonable(setup)
-
-
-# ----------------------------------------------------------------------------------------------
-# The experiments: each returns {file name: (columns, rows, description, setup or None, extra)}
-# ----------------------------------------------------------------------------------------------
 
 TRACE_CHANNELS = [c[0] for c in CHANNELS]
 
@@ -236,7 +226,7 @@ def exp_impedance():
             if best is None or kc < best[1]:
                 best = (depth, kc)
         worst[env] = best[0]
-    out["impedance_push.csv"] = (
+    out["impedance_push.csv"] = Log(
         ["push_depth_m", "push_force_N", "environment_index", "kc_largest_stable_Npm"], np.array(rows, dtype=float),
         "impedance display, worst case: largest stable k_c (b_c = 100 N*s/m) versus how hard the operator pushed before "
         "letting go (rigid grasp, set-point push_depth into the wall, nominal force k_H * depth); environment 0 = penalty, "
@@ -246,13 +236,13 @@ def exp_impedance():
         res = simulate(s, np.c_[KC_SWEEP, np.full(KC_SWEEP.size, B_C_IMPEDANCE)], progress=False)
         v = stability_verdict(res, after=EVENT)
         cols, rows = _sweep_rows(res, v, "k_c_Npm", "b_c_Nspm")
-        out[f"impedance_sweep_{tag}.csv"] = (cols, rows, f"impedance display, worst case, {env} environment, at the worst "
+        out[f"impedance_sweep_{tag}.csv"] = Log(cols, rows, f"impedance display, worst case, {env} environment, at the worst "
                                              f"push ({worst[env] * 1e3:g} mm): sweep of k_c at b_c = {B_C_IMPEDANCE:g} N*s/m, "
                                              "one row per trial", s, {"push_depth_m": worst[env]})
         tr = simulate(s, [[110e3, B_C_IMPEDANCE], [50e3, B_C_IMPEDANCE]], progress=False)
         for b, kc in ((0, 110), (1, 50)):
             cols, rows = _trace(tr, b, 0.3, 1.5)
-            out[f"impedance_trace_{tag}_kc{kc}.csv"] = (
+            out[f"impedance_trace_{tag}_kc{kc}.csv"] = Log(
                 cols, rows, f"impedance display, worst case, {env} environment, k_c = {kc} kN/m, b_c = 100 N*s/m, push "
                 f"{worst[env] * 1e3:g} mm: x-axis signals from 0.3 s to 1.5 s (release at 0.5 s), every sample; the y axis "
                 "stays at rest", s, {"gains": [kc * 1e3, B_C_IMPEDANCE], "push_depth_m": worst[env]})
@@ -266,12 +256,12 @@ def exp_admittance():
         res = simulate(s, np.c_[MC_SWEEP, RATIO * MC_SWEEP], progress=False)
         v = stability_verdict(res, after=EVENT)
         cols, rows = _sweep_rows(res, v, "m_c_kg", "b_c_Nspm")
-        out[f"admittance_sweep_{tag}.csv"] = (cols, rows, f"admittance display, worst case, {env} environment: "
+        out[f"admittance_sweep_{tag}.csv"] = Log(cols, rows, f"admittance display, worst case, {env} environment: "
                                               f"sweep of m_c along b_c/m_c = {RATIO:g} 1/s, one row per trial", s, {})
         tr = simulate(s, [[31.0, 1550.0], [8.0, 400.0], [4.0, 200.0]], progress=False)
         for b, mc in ((0, 31), (1, 8), (2, 4)):
             cols, rows = _trace(tr, b, 0.0, 1.2)
-            out[f"admittance_trace_{tag}_mc{mc}.csv"] = (
+            out[f"admittance_trace_{tag}_mc{mc}.csv"] = Log(
                 cols, rows, f"admittance display, worst case, {env} environment, m_c = {mc} kg, b_c = {RATIO * mc:g} N*s/m: "
                 "x-axis signals from 0 to 1.2 s, every sample", s, {"gains": [float(mc), RATIO * mc]})
     grasps = [("loose", GRASPS["loose"]), ("rigid", GRASPS["rigid"]),
@@ -283,7 +273,7 @@ def exp_admittance():
             s = admittance_worst_case(env, grasp=g)
             v = stability_verdict(simulate(s, np.c_[MC_SWEEP, RATIO * MC_SWEEP], progress=False), after=EVENT)
             rows.append([i, j, g.mass, g.damping, g.stiffness, smallest_stable(MC_SWEEP, [x.stable for x in v])])
-    out["admittance_grasp.csv"] = (
+    out["admittance_grasp.csv"] = Log(
         ["grasp_index", "environment_index", "grasp_mass_kg", "grasp_damping_Nspm", "grasp_stiffness_Npm", "mc_smallest_stable_kg"],
         np.array(rows, dtype=float),
         "admittance display, worst case: smallest stable m_c along b_c/m_c = 50 1/s for each grasp "
@@ -301,13 +291,13 @@ def exp_maps():
     g = np.c_[K.ravel(), B.ravel()]
     g = g[g.sum(axis=1) > 0]
     v = stability_verdict(simulate(s, g, progress=False), after=EVENT)
-    out["map_impedance.csv"] = (["k_c_Npm", "b_c_Nspm", "stable", "amplitude_m"],
+    out["map_impedance.csv"] = Log(["k_c_Npm", "b_c_Nspm", "stable", "amplitude_m"],
                                 np.array([[a, b, float(x.stable), _amp(x)] for (a, b), x in zip(g, v)]),
                                 "impedance display, worst case, penalty environment: stability over (k_c, b_c)", s, {})
     for delay, name in ((True, "map_impedance_constraint.csv"), (False, "map_impedance_constraint_nodelay.csv")):
         sc = impedance_worst_case("admittance", delay=delay)
         vc = stability_verdict(simulate(sc, g, progress=False), after=EVENT)
-        out[name] = (["k_c_Npm", "b_c_Nspm", "stable", "amplitude_m"],
+        out[name] = Log(["k_c_Npm", "b_c_Nspm", "stable", "amplitude_m"],
                      np.array([[a, b, float(x.stable), _amp(x)] for (a, b), x in zip(g, vc)]),
                      f"impedance display, worst case, constraint environment, implementation delay {'on' if delay else 'off'}: "
                      "stability over (k_c, b_c)", sc, {})
@@ -317,7 +307,7 @@ def exp_maps():
     s = admittance_worst_case("impedance")
     g = np.c_[M.ravel(), Bm.ravel()]
     v = stability_verdict(simulate(s, g, progress=False), after=EVENT)
-    out["map_admittance.csv"] = (["m_c_kg", "b_c_Nspm", "stable", "amplitude_m"],
+    out["map_admittance.csv"] = Log(["m_c_kg", "b_c_Nspm", "stable", "amplitude_m"],
                                  np.array([[a, b, float(x.stable), _amp(x)] for (a, b), x in zip(g, v)]),
                                  "admittance display, worst case, penalty environment: stability over (m_c, b_c)", s, {})
     return out
@@ -338,7 +328,7 @@ def exp_causes():
     for flags, s in _factor_setups(impedance_worst_case, "impedance"):
         v = stability_verdict(simulate(s, np.c_[KC_SWEEP, np.full(KC_SWEEP.size, B_C_IMPEDANCE)], progress=False), after=EVENT)
         rows.append([*flags, largest_stable(KC_SWEEP, [x.stable for x in v])])
-    out["causes_impedance.csv"] = (
+    out["causes_impedance.csv"] = Log(
         ["b4_hindsight", "delay", "friction", "quantization", "kc_largest_stable_Npm"], np.array(rows, dtype=float),
         "impedance display, worst case, penalty environment: largest stable k_c (b_c = 100 N*s/m) with each difference "
         "between the stand-in and the design model switched off (0) or on (1); b4_hindsight 0 = 5.0, 1 = 1.2 N*s/m",
@@ -347,7 +337,7 @@ def exp_causes():
     for flags, s in _factor_setups(admittance_worst_case, "impedance"):
         v = stability_verdict(simulate(s, np.c_[MC_SWEEP, RATIO * MC_SWEEP], progress=False), after=EVENT)
         rows.append([*flags, smallest_stable(MC_SWEEP, [x.stable for x in v])])
-    out["causes_admittance.csv"] = (
+    out["causes_admittance.csv"] = Log(
         ["b4_hindsight", "delay", "friction", "quantization", "mc_smallest_stable_kg"], np.array(rows, dtype=float),
         "admittance display, worst case, penalty environment: smallest stable m_c (b_c/m_c = 50 1/s) with each difference "
         "switched off (0) or on (1)", admittance_worst_case("impedance"), {})
@@ -358,7 +348,7 @@ def exp_causes():
         va = stability_verdict(simulate(admittance_worst_case("impedance", coulomb=fc),
                                         np.c_[MC_SWEEP, RATIO * MC_SWEEP], progress=False), after=EVENT)
         rows.append([fc, largest_stable(KC_SWEEP, [x.stable for x in vi]), smallest_stable(MC_SWEEP, [x.stable for x in va])])
-    out["friction_sensitivity.csv"] = (
+    out["friction_sensitivity.csv"] = Log(
         ["coulomb_N", "kc_largest_stable_Npm", "mc_smallest_stable_kg"], np.array(rows, dtype=float),
         "worst cases of both displays (penalty environment) with every other difference of the stand-in on, versus the "
         "Coulomb friction at the actuator", impedance_worst_case("impedance"), {})
@@ -403,7 +393,7 @@ def exp_exploration():
             keep = slice(0, None, step)
             cols = ["t_s", "x_h_x_m", "x_h_y_m", "x_e_x_m", "x_e_y_m", "x_sp_x_m", "x_sp_y_m", "f_w_x_N", "f_w_y_N"]
             data = np.column_stack([res.t[keep]] + [res.channel(n, a)[0, keep] for n in ("x_h", "x_e", "x_sp", "f_w") for a in "xy"])
-            out[f"exploration_{display}_display_{env}_env.csv"] = (
+            out[f"exploration_{display}_display_{env}_env.csv"] = Log(
                 cols, data, f"{display} display, {env} environment, exploration of the 2-D scene with a rigid grasp; "
                 "every 10th sample (100 Hz)", s, {"gains": list(gains)})
     return out
@@ -416,110 +406,3 @@ EXPERIMENTS = {
     "causes": exp_causes,
     "exploration": exp_exploration,
 }
-
-
-@dataclass(frozen=True)
-class Built:
-    """One log as bytes: the CSV and its JSON sidecar."""
-
-    csv_name: str
-    csv: bytes
-    sidecar: bytes
-
-
-def build(names=None, *, progress: bool | None = None):
-    """Compute the logs of the named experiments (all by default); returns a list of Built."""
-    names = list(EXPERIMENTS) if names is None else list(names)
-    for n in names:
-        if n not in EXPERIMENTS:
-            raise ValueError(f"unknown experiment {n!r}; expected one of {list(EXPERIMENTS)}")
-    if progress is None:
-        progress = sys.stderr.isatty()
-    it = names
-    if progress:
-        from tqdm import tqdm
-
-        it = tqdm(names, desc="experiments", unit="experiment")
-    built = []
-    for n in it:
-        for fname, (cols, rows, description, setup, extra) in EXPERIMENTS[n]().items():
-            data = csv_bytes(cols, rows)
-            side = {
-                "file": fname,
-                "sha256": sha256(data),
-                "experiment": n,
-                "description": description,
-                "columns": cols,
-                "rows": int(np.asarray(rows).shape[0]),
-                "produced_by": f"python -m hapticlib experiments regenerate (hapticlib {__version__}, experiment '{n}')",
-                "hapticlib_version": __version__,
-                "seed": SEED,
-                "setup": describe_setup(setup) if setup is not None else None,
-                "design_model": describe_setup(design_device()),
-                "stand_in": {"ground_damping_Nspm": TRUE_GROUND_DAMPING, "coulomb_N": COULOMB,
-                             "why": "the differences the paper names (section VI); fixed before any result, not tuned"},
-            }
-            side.update(_jsonable(extra))
-            built.append(Built(fname, data, json_bytes(side)))
-    return built
-
-
-HAND_WRITTEN = {
-    "devices": "written by hand: the paper's HBFD (section V), an input of the book",
-    "scenarios": "written by hand: example scenarios for python -m hapticlib simulate",
-}
-
-
-def manifest(built, data_dir) -> bytes:
-    """``MANIFEST.json`` bytes listing every file under ``data/`` with its sha256 and producer.
-
-    The experiment logs come from ``built``; the hand-written inputs (device files, example
-    scenarios and their README) are read from ``data_dir``.
-    """
-    files = []
-    for b in built:
-        for name, data in ((b.csv_name, b.csv), (b.csv_name[:-4] + ".json", b.sidecar)):
-            files.append({"path": f"experiments/{name}", "sha256": sha256(data), "bytes": len(data),
-                          "produced_by": "python -m hapticlib experiments regenerate"})
-    data_dir = Path(data_dir)
-    for folder, producer in HAND_WRITTEN.items():
-        for p in sorted((data_dir / folder).glob("*")) if (data_dir / folder).is_dir() else []:
-            if p.is_file():
-                data = p.read_bytes()
-                files.append({"path": f"{folder}/{p.name}", "sha256": sha256(data), "bytes": len(data), "produced_by": producer})
-    readme = data_dir / "README.md"
-    if readme.is_file():
-        data = readme.read_bytes()
-        files.append({"path": "README.md", "sha256": sha256(data), "bytes": len(data), "produced_by": "written by hand"})
-    return json_bytes({"description": "Every file under data/: inputs written by hand and the simulated stand-in logs "
-                       "of the paper's section VI experiments (hapticlib/experiments.py, book/experiments.ipynb)",
-                       "files": sorted(files, key=lambda f: f["path"])})
-
-
-def regenerate(data_dir, *, check: bool = False, names=None, progress: bool | None = None):
-    """Write (or, with ``check``, compare) every log under ``data_dir/experiments``.
-
-    Returns the list of relative paths that differ from the stored files (``check``) or that
-    were written. With ``names``, only those experiments are computed and the manifest is
-    left alone.
-    """
-    from .logs import atomic_write
-
-    data_dir = Path(data_dir)
-    built = build(names, progress=progress)
-    outputs = {}
-    for b in built:
-        outputs[f"experiments/{b.csv_name}"] = b.csv
-        outputs[f"experiments/{b.csv_name[:-4]}.json"] = b.sidecar
-    if names is None:
-        outputs["MANIFEST.json"] = manifest(built, data_dir)
-    differ = []
-    for rel, data in outputs.items():
-        path = data_dir / rel
-        if check:
-            if not path.exists() or path.read_bytes() != data:
-                differ.append(rel)
-        else:
-            atomic_write(path, data)
-            differ.append(rel)
-    return differ

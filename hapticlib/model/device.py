@@ -39,10 +39,12 @@ the other readings for that comparison.
 
 from __future__ import annotations
 
-import math
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from .. import _checks, paper
 
 __all__ = [
     "Device",
@@ -56,42 +58,23 @@ __all__ = [
     "static_compliance",
     "state_matrix",
     "damped_modes",
-    "HBFD_MASSES",
-    "HBFD_STIFFNESS",
-    "HBFD_DAMPING_RATIO",
-    "HBFD_GROUND_DAMPING",
-    "HBFD_SAMPLE_TIME",
-    "HBFD_ENCODER_RESOLUTION",
-    "HBFD_FORCE_RESOLUTION",
 ]
 
-# Section V of the paper: the HBFD, worst-case configuration (stage centred).
-HBFD_MASSES = (0.2, 2.3, 2.0, 0.5)  # kg, handle ... actuator
-HBFD_STIFFNESS = (130e3, 84e3, 874e3)  # N/m
-HBFD_DAMPING_RATIO = 0.1  # eq. (28)
-HBFD_GROUND_DAMPING = 5.0  # N·s/m, b4
-HBFD_SAMPLE_TIME = 1.0e-3  # s
-HBFD_ENCODER_RESOLUTION = 0.015e-3  # m
-HBFD_FORCE_RESOLUTION = 0.05  # N
+#: The largest chain the package models: the frequency responses and the simulator scale with
+#: the number of masses, and a chain this long is already far beyond a lumped model's use.
+MAX_MASSES = 512
 
 
-def _check_finite(name: str, values, *, positive: bool, allow_zero: bool = False, indexed: bool = True) -> tuple:
-    out = []
-    for i, v in enumerate(values):
-        label = f"{name}[{i}]" if indexed else name
-        try:
-            x = float(v)
-        except (TypeError, ValueError):
-            raise ValueError(f"{label} must be a number, got {v!r}") from None
-        if isinstance(v, bool):
-            raise ValueError(f"{label} must be a number, got {v!r}")
-        if not math.isfinite(x):
-            raise ValueError(f"{label} must be finite, got {x!r}")
-        if positive and not (x > 0 or (allow_zero and x == 0)):
-            what = "non-negative" if allow_zero else "positive"
-            raise ValueError(f"{label} must be {what}, got {x!r}")
-        out.append(x)
-    return tuple(out)
+_UNIT = {"masses": "kg", "stiffness": "N/m", "damping": "N·s/m"}
+
+
+def _sequence(name, values):
+    """``values`` as a list (a list, tuple or 1-D array; anything else is a TypeError)."""
+    if isinstance(values, np.ndarray) and values.ndim == 1:
+        return values.tolist()
+    if not isinstance(values, (list, tuple)):
+        raise TypeError(f"{name} must be a list of numbers ({_UNIT[name]}), got {values!r}")
+    return list(values)
 
 
 @dataclass(frozen=True)
@@ -123,53 +106,38 @@ class Device:
     name: str = field(default="device")
 
     def __post_init__(self):
-        masses = np.atleast_1d(np.asarray(self.masses, dtype=object)).tolist()
-        if len(masses) < 1:
-            raise ValueError("masses must hold at least one mass, got an empty list")
-        masses = _check_finite("masses", masses, positive=True)
+        masses = _sequence("masses", self.masses)
+        if not masses:
+            raise ValueError("masses must hold at least one mass (kg), got an empty list")
+        if len(masses) > MAX_MASSES:
+            raise ValueError(f"masses must hold at most {MAX_MASSES} masses, got {len(masses)}")
+        masses = _checks.numbers_list("masses", masses, "kg", positive=True)
         n = len(masses)
-        stiffness = list(np.atleast_1d(np.asarray(self.stiffness, dtype=object)).tolist())
-        damping = list(np.atleast_1d(np.asarray(self.damping, dtype=object)).tolist())
-        if len(stiffness) != n - 1:
-            raise ValueError(
-                f"stiffness must have {n - 1} values (one between each pair of the {n} masses), "
-                f"got {len(stiffness)}"
-            )
-        if len(damping) != n - 1:
-            raise ValueError(
-                f"damping must have {n - 1} values (one between each pair of the {n} masses), "
-                f"got {len(damping)}"
-            )
-        stiffness = _check_finite("stiffness", stiffness, positive=True) if n > 1 else ()
-        damping = _check_finite("damping", damping, positive=True, allow_zero=True) if n > 1 else ()
-        (ground_damping,) = _check_finite(
-            "ground_damping", [self.ground_damping], positive=True, allow_zero=True, indexed=False
-        )
-        (sample_time,) = _check_finite("sample_time", [self.sample_time], positive=True, indexed=False)
+        why = f" (one between each pair of the {n} masses)"
+        stiffness = _checks.numbers_list("stiffness", _sequence("stiffness", self.stiffness), "N/m", length=n - 1,
+                                         why=why, positive=True)
+        damping = _checks.numbers_list("damping", _sequence("damping", self.damping), "N·s/m", length=n - 1, why=why,
+                                       nonnegative=True)
+        ground_damping = _checks.number("ground_damping", self.ground_damping, "N·s/m", nonnegative=True)
+        sample_time = _checks.number("sample_time", self.sample_time, "s", positive=True)
+        name = _checks.text("name", self.name)
+        _check_scale(masses, stiffness, damping, ground_damping, sample_time)
         object.__setattr__(self, "masses", masses)
         object.__setattr__(self, "stiffness", stiffness)
         object.__setattr__(self, "damping", damping)
         object.__setattr__(self, "ground_damping", ground_damping)
         object.__setattr__(self, "sample_time", sample_time)
-        object.__setattr__(self, "name", str(self.name))
+        object.__setattr__(self, "name", name)
 
     @classmethod
     def from_damping_ratio(
         cls, masses, stiffness, damping_ratio, ground_damping, sample_time, name="device"
     ) -> "Device":
         """Build a device whose element dampers follow eq. (28) with ratio ``damping_ratio``."""
-        (zeta,) = _check_finite("damping_ratio", [damping_ratio], positive=True, allow_zero=True, indexed=False)
-        probe = cls(
-            masses, stiffness, [0.0] * (len(np.atleast_1d(masses)) - 1), ground_damping, sample_time
-        )
-        return cls(
-            probe.masses,
-            probe.stiffness,
-            damping_from_ratio(probe.masses, probe.stiffness, zeta),
-            probe.ground_damping,
-            probe.sample_time,
-            name,
-        )
+        zeta = _checks.number("damping_ratio", damping_ratio, "dimensionless, eq. (28)", nonnegative=True)
+        probe = cls(masses, stiffness, [0.0] * (len(_sequence("masses", masses)) - 1), ground_damping, sample_time,
+                    name)
+        return dataclasses.replace(probe, damping=damping_from_ratio(probe.masses, probe.stiffness, zeta))
 
     @property
     def n(self) -> int:
@@ -182,17 +150,31 @@ class Device:
         return float(sum(self.masses))
 
     def replace(self, **changes) -> "Device":
-        """A copy with some fields changed (validated again)."""
-        values = dict(
-            masses=self.masses,
-            stiffness=self.stiffness,
-            damping=self.damping,
-            ground_damping=self.ground_damping,
-            sample_time=self.sample_time,
-            name=self.name,
-        )
-        values.update(changes)
-        return Device(**values)
+        """A copy with some fields changed (validated again): :func:`dataclasses.replace`."""
+        return dataclasses.replace(self, **changes)
+
+
+#: Ratios between the device's largest and smallest time scale beyond which double precision
+#: cannot resolve the model (its natural frequencies against the sample rate).
+_MAX_SPREAD = 1e12
+
+
+def _check_scale(masses, stiffness, damping, ground_damping, T):
+    """Refuse values whose products overflow or whose spread leaves no digit for the dynamics."""
+    m_min, m_max = min(masses), max(masses)
+    if m_max / m_min > _MAX_SPREAD:
+        raise ValueError(f"masses span {m_min:g} to {m_max:g} kg, a ratio above {_MAX_SPREAD:g}: double precision "
+                         "cannot represent such a chain")
+    for name, values, unit in (("stiffness", stiffness, "N/m"), ("damping", damping, "N·s/m")):
+        for i, v in enumerate(values):
+            # k T^2 / m and b T / m are the per-sample scales of the dynamics
+            scale = (v * T * T if name == "stiffness" else v * T) / m_min
+            if not (scale < _MAX_SPREAD):
+                raise ValueError(f"{name}[{i}] = {v:g} {unit} is too large for masses of {m_min:g} kg sampled at "
+                                 f"T = {T:g} s (the dynamics would overflow double precision)")
+    if not ground_damping * T / m_min < _MAX_SPREAD:
+        raise ValueError(f"ground_damping = {ground_damping:g} N·s/m is too large for masses of {m_min:g} kg at "
+                         f"T = {T:g} s")
 
 
 def damping_from_ratio(masses, stiffness, damping_ratio) -> tuple:
@@ -213,18 +195,18 @@ def damping_from_ratio(masses, stiffness, damping_ratio) -> tuple:
     return tuple(float(x) for x in damping_ratio * 2.0 * np.sqrt(k * reduced))
 
 
-def hbfd(ground_damping: float = HBFD_GROUND_DAMPING, damping_ratio: float = HBFD_DAMPING_RATIO) -> Device:
+def hbfd(ground_damping: float = paper.B4.value, damping_ratio: float = paper.DAMPING_RATIO.value) -> Device:
     """The paper's HBFD model (section V), worst-case (stage centred) stiffnesses.
 
     ``ground_damping`` is the rigid-body damping ``b4``: 5.0 N·s/m nominal, 1.2 N·s/m the
     paper's hindsight value (section VI).
     """
     return Device.from_damping_ratio(
-        HBFD_MASSES,
-        HBFD_STIFFNESS,
+        paper.MASSES.value,
+        paper.STIFFNESS.value,
         damping_ratio,
         ground_damping,
-        HBFD_SAMPLE_TIME,
+        paper.SAMPLE_TIME.value,
         name=f"HBFD (b4 = {ground_damping:g} N·s/m)",
     )
 

@@ -36,6 +36,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import _checks
+
 __all__ = [
     "FORMS",
     "convert",
@@ -72,15 +74,12 @@ _DET_EPS = 4 * np.finfo(float).eps
 
 
 def _as_twoport(P, name: str = "P") -> np.ndarray:
-    """Return ``P`` as an inexact array of shape ``(..., 2, 2)`` (a new array or a view)."""
-    A = np.asarray(P)
-    if A.ndim < 2 or A.shape[-2:] != (2, 2):
-        raise ValueError(f"{name} must have shape (..., 2, 2), got shape {A.shape}")
-    return A.astype(np.result_type(A.dtype, np.float64), copy=False)
+    """``P`` as a finite, non-empty inexact array of shape ``(..., 2, 2)``."""
+    return _checks.array(name, P, shape=(2, 2), dtype=None)
 
 
 def _form(name) -> str:
-    key = str(name).upper()
+    key = _checks.text("form", name, "one of 'Z', 'Y', 'H', 'G'").upper()
     if key not in FORMS:
         raise ValueError(f"unknown immittance form {name!r}; valid forms are {', '.join(FORMS)}")
     return key
@@ -92,34 +91,45 @@ def _first_index(bad: np.ndarray):
 
 
 def _pivot(A: np.ndarray, i: int):
-    """Principal pivot on index ``i`` of the 2x2 matrices ``A``; returns ``(B, bad)``."""
+    """Principal pivot on index ``i`` of the 2x2 matrices ``A``; returns ``(B, bad)``.
+
+    ``bad`` marks a zero pivot ``a_ii = 0`` (the target form does not exist).
+    """
     j = 1 - i
     aii, aij, aji, ajj = A[..., i, i], A[..., i, j], A[..., j, i], A[..., j, j]
     B = np.empty_like(A)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        B[..., i, i] = 1 / aii
-        B[..., i, j] = -aij / aii
-        B[..., j, i] = aji / aii
-        B[..., j, j] = ajj - aji * aij / aii
-    return B, aii == 0
+    zero = aii == 0
+    safe = np.where(zero, 1.0, aii)
+    with np.errstate(over="ignore", invalid="ignore"):
+        B[..., i, i] = 1 / safe
+        B[..., i, j] = -aij / safe
+        B[..., j, i] = aji / safe
+        B[..., j, j] = ajj - aji * (aij / safe)
+    return B, zero
 
 
 def _invert(A: np.ndarray):
     """Pivot on both indices, i.e. the inverse of each 2x2 matrix; returns ``(B, bad)``.
 
-    A determinant is treated as zero when ``|det| <= 4 eps (|a00 a11| + |a01 a10|)``
+    Each matrix is first scaled by its largest entry, so that no product under- or
+    overflows (``diag(1e200)`` and ``diag(1e-200)`` invert like ``diag(1)``). A determinant
+    is treated as zero when ``|det| <= 4 eps (|a00 a11| + |a01 a10|)`` of the scaled matrix
     (it is then pure cancellation error).
     """
-    a00, a01, a10, a11 = A[..., 0, 0], A[..., 0, 1], A[..., 1, 0], A[..., 1, 1]
+    scale = np.max(np.abs(A), axis=(-2, -1))
+    zero = scale == 0
+    S = A / np.where(zero, 1.0, scale)[..., None, None]
+    a00, a01, a10, a11 = S[..., 0, 0], S[..., 0, 1], S[..., 1, 0], S[..., 1, 1]
     p, q = a00 * a11, a01 * a10
     det = p - q
-    bad = np.abs(det) <= _DET_EPS * (np.abs(p) + np.abs(q))
+    bad = zero | (np.abs(det) <= _DET_EPS * (np.abs(p) + np.abs(q)))
+    d = np.where(bad, 1.0, det) * np.where(zero, 1.0, scale)
     B = np.empty_like(A)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        B[..., 0, 0] = a11 / det
-        B[..., 0, 1] = -a01 / det
-        B[..., 1, 0] = -a10 / det
-        B[..., 1, 1] = a00 / det
+    with np.errstate(over="ignore", invalid="ignore"):
+        B[..., 0, 0] = a11 / d
+        B[..., 0, 1] = -a01 / d
+        B[..., 1, 0] = -a10 / d
+        B[..., 1, 1] = a00 / d
     return B, bad
 
 
@@ -141,9 +151,12 @@ def convert(P, from_form: str, to_form: str) -> np.ndarray:
     Raises
     ------
     ValueError
-        If `P` does not have shape ``(..., 2, 2)``, a form name is unknown, or the target
-        form does not exist at some frequency (zero pivot; the message names the forms and
-        the first bad index).
+        If `P` does not have shape ``(..., 2, 2)``, is empty or holds NaN or infinity, a form
+        name is unknown, or the target form does not exist at some frequency (zero pivot, or
+        one so small that the result overflows; the message names the forms and the first
+        bad index).
+    TypeError
+        If `P` is not numeric or a form is not a string.
 
     Notes
     -----
@@ -165,6 +178,12 @@ def convert(P, from_form: str, to_form: str) -> np.ndarray:
             f"cannot convert {src} to {dst}: zero pivot (the {dst} form does not exist) "
             f"at index {_first_index(bad)}"
         )
+    overflow = ~np.isfinite(B).all(axis=(-2, -1))
+    if np.any(overflow):
+        raise ValueError(
+            f"cannot convert {src} to {dst}: the {dst} form overflows double precision (a nearly zero "
+            f"pivot) at index {_first_index(overflow)}"
+        )
     return B
 
 
@@ -183,13 +202,6 @@ z2g, g2z = _wrapper("Z", "G"), _wrapper("G", "Z")
 y2h, h2y = _wrapper("Y", "H"), _wrapper("H", "Y")
 y2g, g2y = _wrapper("Y", "G"), _wrapper("G", "Y")
 h2g, g2h = _wrapper("H", "G"), _wrapper("G", "H")
-
-
-def _check_rtol(rtol) -> float:
-    rtol = float(rtol)
-    if not rtol >= 0:
-        raise ValueError(f"rtol must be >= 0, got {rtol}")
-    return rtol
 
 
 @dataclass(frozen=True, eq=False)
@@ -237,15 +249,22 @@ def llewellyn(P, rtol: float = 1e-12) -> LlewellynResult:
     The paper writes eq. (1) with ``Re p11 >= 0`` and the product inequality only;
     ``Re p22 >= 0`` follows from them when ``Re p11 > 0``, but not when ``Re p11 = 0``, so
     it is checked explicitly here. The criteria hold in any immittance form (Z, Y, H or G),
-    with the same verdict; they presume the two-port itself has no unstable poles (its
-    immittance parameters are analytic in the closed right half-plane).
+    with the same verdict. Applied to the haptic interface of eq. (7) they are eq. (8), to
+    that of eq. (19) eq. (20).
+
+    **Precondition.** Llewellyn's criteria assume that the two-port itself is stable: its
+    immittance parameters have no poles in the closed right half-plane (outside the unit
+    circle for a discrete two-port), except simple ones on the boundary. A frequency sweep
+    cannot see a pole; check it on a state-space form of the two-port
+    (:func:`hapticlib.model.discretize.twoport_poles`), as :mod:`hapticlib.design` does for
+    every design it reports.
 
     Parameters
     ----------
     P : array_like, shape (..., 2, 2)
         Two-port in any immittance form, frequency first.
     rtol : float, optional
-        Relative tolerance, ``>= 0``. A quantity counts as ``>= 0`` if it is
+        Relative tolerance in ``(0, 1e-3]``. A quantity counts as ``>= 0`` if it is
         ``>= -rtol * scale``, with the per-frequency scale ``|p11|`` for ``Re p11``,
         ``|p22|`` for ``Re p22`` and ``2 |Re p11| |Re p22| + 2 |p12 p21|`` for the margin
         (the size of its terms, so that cancellation error in lossless networks is not
@@ -258,10 +277,11 @@ def llewellyn(P, rtol: float = 1e-12) -> LlewellynResult:
     Raises
     ------
     ValueError
-        If `P` does not have shape ``(..., 2, 2)`` or `rtol` is negative.
+        If `P` does not have shape ``(..., 2, 2)``, is empty or not finite, or `rtol` is not
+        in ``(0, 1e-3]``.
     """
     A = _as_twoport(P)
-    rtol = _check_rtol(rtol)
+    rtol = _checks.rtol("rtol", rtol)
     p11, p22 = A[..., 0, 0], A[..., 1, 1]
     re11, re22 = np.real(p11), np.real(p22)
     prod = A[..., 0, 1] * A[..., 1, 0]
@@ -323,14 +343,14 @@ def is_passive_oneport(Z, rtol: float = 1e-12) -> np.ndarray:
     Z : array_like
         Complex one-port immittance, any shape.
     rtol : float, optional
-        Relative tolerance, ``>= 0``: ``Re Z`` counts as ``>= 0`` if ``Re Z >= -rtol |Z|``.
+        Relative tolerance in ``(0, 1e-3]``: ``Re Z`` counts as ``>= 0`` if ``Re Z >= -rtol |Z|``.
 
     Returns
     -------
     numpy.ndarray of bool, same shape as `Z`
     """
-    rtol = _check_rtol(rtol)
-    Z = np.asarray(Z)
+    rtol = _checks.rtol("rtol", rtol)
+    Z = _checks.array("Z", Z, dtype=None)
     return np.asarray(np.real(Z) >= -rtol * np.abs(Z))
 
 
@@ -356,8 +376,9 @@ def scattering(P, form: str = "Z", z0: float = 1.0) -> np.ndarray:
         If `z0` is not a positive finite real number, `P` has the wrong shape, the Z form
         does not exist, or ``Z + z0 I`` is singular at some frequency.
     """
-    if np.iscomplexobj(z0) or np.ndim(z0) != 0 or not (np.isfinite(z0) and z0 > 0):
-        raise ValueError(f"z0 must be a positive finite real number, got {z0!r}")
+    if np.iscomplexobj(z0) or np.ndim(z0) != 0:
+        raise TypeError(f"z0 must be a positive finite real number, got {z0!r}")
+    z0 = _checks.number("z0", z0, "N·s/m", positive=True)
     Z = convert(P, form, "Z")
     eye = np.eye(2) * float(z0)
     inv, bad = _invert(Z + eye)

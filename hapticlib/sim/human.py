@@ -24,22 +24,13 @@ experiments chapter shows how its results move with them.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from .. import _checks
+
 __all__ = ["Grasp", "GRASPS", "Intent"]
-
-
-def _nonneg(name, value, unit):
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number ({unit}), got {value!r}") from None
-    if not math.isfinite(x) or x < 0:
-        raise ValueError(f"{name} must be a finite non-negative number ({unit}), got {value!r}")
-    return x
 
 
 @dataclass(frozen=True)
@@ -52,9 +43,10 @@ class Grasp:
     name: str = "custom"
 
     def __post_init__(self):
-        object.__setattr__(self, "mass", _nonneg("grasp mass", self.mass, "kg"))
-        object.__setattr__(self, "damping", _nonneg("grasp damping", self.damping, "N·s/m"))
-        object.__setattr__(self, "stiffness", _nonneg("grasp stiffness", self.stiffness, "N/m"))
+        object.__setattr__(self, "mass", _checks.number("mass", self.mass, "kg", nonnegative=True))
+        object.__setattr__(self, "damping", _checks.number("damping", self.damping, "N·s/m", nonnegative=True))
+        object.__setattr__(self, "stiffness", _checks.number("stiffness", self.stiffness, "N/m", nonnegative=True))
+        object.__setattr__(self, "name", _checks.text("name", self.name))
 
 
 GRASPS = {
@@ -82,17 +74,23 @@ class Intent:
     release_time: float | None = None
 
     def __post_init__(self):
-        try:
-            w = np.asarray(self.waypoints, dtype=float).reshape(-1, 3)
-        except (TypeError, ValueError):
-            raise ValueError(f"waypoints must be a list of [t, x, y] triples, got {self.waypoints!r}") from None
-        if w.shape[0] < 1 or not np.all(np.isfinite(w)):
-            raise ValueError("waypoints must be a non-empty list of finite [t, x, y] triples")
+        wp = self.waypoints
+        if isinstance(wp, (str, bytes)) or not isinstance(wp, (list, tuple, np.ndarray)):
+            raise TypeError(f"waypoints must be a non-empty list of [t (s), x (m), y (m)] triples, got {wp!r}")
+        if len(wp) == 0:
+            raise ValueError("waypoints must be a non-empty list of [t (s), x (m), y (m)] triples, got []")
+        rows = []
+        for i, row in enumerate(wp):
+            if isinstance(row, (str, bytes)) or not isinstance(row, (list, tuple, np.ndarray)) or len(row) != 3:
+                raise ValueError(f"waypoints[{i}] must be a triple [t (s), x (m), y (m)], got {row!r}")
+            rows.append(tuple(_checks.number(f"waypoints[{i}][{j}]", v, u) for j, (v, u) in enumerate(zip(row, "smm"))))
+        w = np.array(rows)
         if w[0, 0] != 0.0 or np.any(np.diff(w[:, 0]) <= 0):
-            raise ValueError(f"waypoint times must start at 0 and increase strictly, got {w[:, 0].tolist()}")
-        object.__setattr__(self, "waypoints", tuple(map(tuple, w.tolist())))
+            raise ValueError(f"waypoints must have times that start at 0 and increase strictly, got {w[:, 0].tolist()}")
+        object.__setattr__(self, "waypoints", tuple(rows))
         if self.release_time is not None:
-            object.__setattr__(self, "release_time", _nonneg("release_time", self.release_time, "s"))
+            object.__setattr__(self, "release_time", _checks.number("release_time", self.release_time, "s",
+                                                                    nonnegative=True))
 
     def arrays(self):
         """``(times, positions (nwp, 2))`` for the compiled kernel."""

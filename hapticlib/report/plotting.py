@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .device import Device
+from ..model.device import Device
 
 __all__ = ["draw_chain", "PAPER_STYLE"]
 

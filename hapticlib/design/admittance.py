@@ -1,0 +1,198 @@
+"""The admittance display: virtual coupling design and impedance range (section IV, eqs. 13–24).
+
+A PD position loop ``K_d(z)`` of eq. (30) closes around the device; with the measured force
+``F_meas`` the display becomes the alternate hybrid two-port ``G`` of eq. (14). The series
+coupling ``Z_cA`` of eq. (16) adds to ``G22`` (eq. 19), and eq. (21) bounds ``Re Z_cA``. The
+impedance range is bounded by ``Z_min`` of eq. (23) and ``Z_max = 1/G11`` (eq. 24).
+
+**Design in closed form.** With ``x = 1/m_c`` and ``c0 = 1/b_c``, ``Re Z_cA`` has the form
+of :func:`hapticlib.design.couplings.largest_gain` at each frequency; along a fixed ratio
+``b_c/m_c`` it is linear in ``m_c`` (:func:`mc_requirements`). Both designs are exact on the
+grid.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _checks
+from ..model.device import Device
+from ..model.discretize import discrete_twoport, frequency_grid
+from ..model.twoport import p22_bound
+from .couplings import PDController, half_cot, largest_gain
+from .impedance import with_p22
+
+__all__ = [
+    "admittance_display",
+    "display_G",
+    "admittance_interface",
+    "admittance_bound",
+    "mc_requirements",
+    "AdmittanceDesign",
+    "design_admittance",
+    "admittance_boundary",
+    "admittance_Yp",
+    "admittance_zwidth",
+]
+
+
+def admittance_display(Y, Fm, Kd) -> np.ndarray:
+    """The alternate hybrid matrix ``G`` of the admittance display, eq. (14).
+
+    Closing ``F_d = K_d (v_d - v_com)`` (eq. 13) on the device admittance ``Y`` of eq. (2) and
+    the measured-force response ``Fm = [F_meas/F_h, F_meas/F_d]``:
+
+    .. math::
+
+        [v_h, F_{meas}]^T = G\\,[F_h, -v_{com}]^T, \\quad D = 1 + K_d Y_{22},
+
+        G_{11} = Y_{11} - Y_{12} K_d Y_{21}/D, \\; G_{12} = Y_{12} K_d / D,\\;
+        G_{21} = M_1 - M_2 K_d Y_{21}/D, \\; G_{22} = M_2 K_d / D.
+
+    Shapes: ``Y`` ``(nw, 2, 2)``, ``Fm`` ``(nw, 2)``, ``Kd`` ``(nw,)``; returns ``(nw, 2, 2)``.
+    """
+    Y = _checks.array("Y", Y, shape=(2, 2), dtype=complex)
+    Fm = _checks.array("Fm", Fm, dtype=complex)
+    Kd = _checks.array("Kd", Kd, dtype=complex)
+    if Fm.shape != Y.shape[:-2] + (2,) or Kd.shape != Y.shape[:-2]:
+        raise ValueError(
+            f"Y must be (nw, 2, 2), Fm (nw, 2) and Kd (nw,), got {Y.shape}, {Fm.shape} and {Kd.shape}"
+        )
+    D = 1.0 + Kd * Y[..., 1, 1]
+    G = np.empty_like(Y)
+    G[..., 0, 0] = Y[..., 0, 0] - Y[..., 0, 1] * Kd * Y[..., 1, 0] / D
+    G[..., 0, 1] = Y[..., 0, 1] * Kd / D
+    G[..., 1, 0] = Fm[..., 0] - Fm[..., 1] * Kd * Y[..., 1, 0] / D
+    G[..., 1, 1] = Fm[..., 1] * Kd / D
+    return G
+
+
+def display_G(device: Device, controller: PDController, w, element=0, sign=+1.0) -> np.ndarray:
+    """``G`` of eq. (14) for a device and a PD loop on the grid ``w``, ``(nw, 2, 2)``."""
+    _checks.instance("controller", controller, PDController)
+    Y, Fm = discrete_twoport(device, w, element=element, sign=sign)
+    return admittance_display(Y, Fm, controller.gain(w, device.sample_time))
+
+
+def admittance_interface(G, ZcA) -> np.ndarray:
+    """The haptic interface of eq. (19): ``G`` with ``G22 + Z_cA``; ``(nw, 2, 2)``."""
+    return with_p22(G, ZcA, "G", "ZcA")
+
+
+def admittance_bound(G) -> np.ndarray:
+    """Right-hand side of eq. (21): the lower bound on ``Re Z_cA``, shape ``(nw,)``."""
+    return p22_bound(G)
+
+
+@dataclass(frozen=True)
+class AdmittanceDesign:
+    """Result of :func:`design_admittance` along a fixed ratio ``b_c / m_c``.
+
+    Attributes
+    ----------
+    ratio : float
+        ``b_c / m_c`` in 1/s.
+    mc_min, bc_min : float
+        Smallest coupling mass (kg) meeting eq. (21) on the grid, and ``ratio * mc_min``.
+    w_bind : float
+        Grid frequency where the bound binds (rad/s).
+    feasible : bool
+        ``False`` if no finite mass meets the bound (e.g. ``Re G11 <= 0`` somewhere).
+    wmin, n : float, int
+        The grid.
+    """
+
+    ratio: float
+    mc_min: float
+    bc_min: float
+    w_bind: float
+    feasible: bool
+    wmin: float
+    n: int
+
+
+def mc_requirements(G, w, sample_time: float, ratio: float) -> np.ndarray:
+    """Per-frequency smallest ``m_c`` meeting eq. (21) with ``b_c = ratio * m_c``, ``(nw,)``.
+
+    Along a fixed ratio ``r``, ``Z_cA = m_c / (α - jβ)`` with ``α = 1/r + T/2`` and
+    ``β = (T/2)cot(ωT/2)``, so ``Re Z_cA = m_c α/(α² + β²)`` is linear in ``m_c`` and the
+    requirement is ``L (α² + β²)/α`` (0 where the bound is negative, ``inf`` where it is
+    infinite).
+    """
+    L = admittance_bound(G)
+    beta = half_cot(w, sample_time)
+    with np.errstate(all="ignore"):  # a tiny ratio overflows alpha**2 to inf: then no finite mass works
+        alpha = np.float64(1.0) / ratio + sample_time / 2.0
+        req = L * (alpha**2 + beta**2) / alpha
+    return np.where(L <= 0, 0.0, req)
+
+
+def design_admittance(
+    device: Device, controller: PDController, ratio: float, wmin: float = 1.0, n: int = 10_000,
+    element: int = 0, sign: float = +1.0,
+) -> AdmittanceDesign:
+    """Smallest ``m_c`` (with ``b_c = ratio m_c``) meeting eq. (21) at every grid frequency.
+
+    Parameters
+    ----------
+    device : Device
+    controller : PDController
+        The position loop of eq. (30).
+    ratio : float
+        ``b_c / m_c`` in 1/s (the paper's two pairs both have 50 1/s).
+    wmin : float
+        Lowest grid frequency, rad/s. The bound of eq. (21) does not vanish as ``ω -> 0`` while
+        ``Re Z_cA`` of a series mass–damper does (as ``ω²``), so the answer grows as
+        ``1/wmin²`` once ``wmin`` is low enough: the choice of ``wmin`` is part of the design.
+    n : int
+        Grid points.
+    element, sign : int, float
+        The reading of eq. (27) for ``F_meas`` (see :func:`hapticlib.device.measured_force_row`).
+    """
+    ratio = _checks.number("ratio", ratio, "1/s", positive=True)
+    w = frequency_grid(device.sample_time, wmin, n)
+    req = mc_requirements(display_G(device, controller, w, element, sign), w, device.sample_time, ratio)
+    i = int(np.argmax(req))
+    mc = float(req[i])
+    feasible = math.isfinite(mc)
+    return AdmittanceDesign(ratio=ratio, mc_min=mc, bc_min=ratio * mc, w_bind=float(w[i]),
+                            feasible=feasible, wmin=float(wmin), n=int(n))
+
+
+def admittance_boundary(
+    device: Device, controller: PDController, b_c, wmin: float = 1.0, n: int = 2000,
+    element: int = 0, sign: float = +1.0,
+) -> np.ndarray:
+    """The feasible region of ``(m_c, b_c)``: for each ``b_c`` the smallest ``m_c`` (kg).
+
+    For fixed ``b_c``, ``Re Z_cA`` increases with ``m_c``; with ``x = 1/m_c`` it has the form of
+    :func:`largest_gain` (``c0 = 1/b_c``). The region is ``{m_c >= boundary(b_c)}``; ``nan``
+    where no mass works.
+    """
+    b = np.atleast_1d(np.asarray(b_c, dtype=float))
+    w = frequency_grid(device.sample_time, wmin, n)
+    L = admittance_bound(display_G(device, controller, w, element, sign))
+    T = device.sample_time
+    pmax = largest_gain(L, 1.0 / b[:, None], T / 2.0, half_cot(w, T)).min(axis=-1)
+    with np.errstate(divide="ignore"):
+        return np.where(pmax > 0, 1.0 / pmax, np.nan)
+
+
+def admittance_Yp(G, ZcA, Ye) -> np.ndarray:
+    """Admittance presented to the human, eq. (22), for an environment admittance ``Y_e``."""
+    G = np.asarray(G, dtype=complex)
+    ZcA, Ye = np.asarray(ZcA, dtype=complex), np.asarray(Ye, dtype=complex)
+    p = G[..., 0, 1] * G[..., 1, 0]
+    return G[..., 0, 0] - p * Ye / (1.0 + (G[..., 1, 1] + ZcA) * Ye)
+
+
+def admittance_zwidth(G, ZcA):
+    """``(Z_min, Z_max)`` of the admittance display, eqs. (23) and (24), each ``(nw,)``."""
+    G = np.asarray(G, dtype=complex)
+    g22 = G[..., 1, 1] + np.asarray(ZcA, dtype=complex)
+    Z_min = g22 / (G[..., 0, 0] * g22 - G[..., 0, 1] * G[..., 1, 0])
+    Z_max = 1.0 / G[..., 0, 0]
+    return Z_min, Z_max

@@ -1,0 +1,312 @@
+"""Virtual coupling networks: transfer functions and step-by-step implementations.
+
+Impedance display (section IV): a shunt spring–damper, eq. (4),
+
+.. math:: Z_{c_i}(z) = b_c + k_c \\frac{T z}{z - 1},
+
+implemented in hybrid form (5) against a penalty (impedance) environment and in impedance
+form (6) against a constraint (admittance) environment.
+
+Admittance display: the dual, a mass ``m_c`` in series with a damper ``b_c``, eq. (16),
+
+.. math:: Y_{c_A}(z) = \\frac{1}{b_c} + \\frac{T z}{m_c (z - 1)}, \\qquad Z_{c_A} = 1 / Y_{c_A},
+
+implemented in admittance form (17) against a penalty environment and in alternate hybrid
+form (18) against a constraint environment.
+
+The PD position loop of the admittance display, eqs. (13) and (30), lives here too: it has
+the form of eq. (4), ``K_d(z) = k_p T z/(z - 1) + k_d``.
+
+**Step rules, in one place.** What a controller runs once per sample is written once, as
+plain functions of floats (or arrays, elementwise): :func:`impedance_form_step` (eq. 6),
+:func:`hybrid_form_step` (eq. 5), :func:`admittance_form_step` (eq. 17),
+:func:`alternate_hybrid_form_step` (eq. 18) and :func:`pd_step` (eq. 30). Each takes the one
+state variable of its network and returns the new one: the spring deflection of the
+spring–damper (the rectangular rule of eq. 4, ``Δx_k = Δx_{k-1} + T Δv_k``), the momentum of
+the coupling mass (``p_k = p_{k-1} + T ΔF_k``, the rule ``T z/(z - 1)`` of eq. 16), or the
+position error of the PD loop. The step-by-step classes below, the compiled simulator
+(:mod:`hapticlib.sim.kernel` compiles these very functions) and the exact sampled loops
+(:mod:`hapticlib.sim.exact`) all call them. The classes are mutable by nature (they carry
+state) but expose it only through ``state`` and ``reset``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _checks
+from ..model.discretize import z_of
+
+__all__ = [
+    "SpringDamperCoupling",
+    "MassDamperCoupling",
+    "PDController",
+    "largest_gain",
+    "half_cot",
+    "impedance_form_step",
+    "hybrid_form_step",
+    "admittance_form_step",
+    "alternate_hybrid_form_step",
+    "pd_step",
+    "HybridCouplingImplementation",
+    "ImpedanceCouplingImplementation",
+    "AdmittanceCouplingImplementation",
+    "AlternateHybridCouplingImplementation",
+]
+
+
+@dataclass(frozen=True)
+class SpringDamperCoupling:
+    """The shunt virtual coupling of the impedance display, eqs. (3)–(4).
+
+    Parameters
+    ----------
+    k_c : float
+        Coupling stiffness in N/m (``>= 0``).
+    b_c : float
+        Coupling damping in N·s/m (``>= 0``; ``k_c`` and ``b_c`` not both zero).
+    """
+
+    k_c: float
+    b_c: float
+
+    def __post_init__(self):
+        object.__setattr__(self, "k_c", _checks.number("k_c", self.k_c, "N/m", nonnegative=True))
+        object.__setattr__(self, "b_c", _checks.number("b_c", self.b_c, "N·s/m", nonnegative=True))
+        if self.k_c == 0 and self.b_c == 0:
+            raise ValueError("k_c and b_c cannot both be zero (the coupling would be a short circuit)")
+
+    def impedance(self, w, sample_time: float) -> np.ndarray:
+        """``Z_ci(z) = b_c + k_c T z/(z - 1)`` at ``z = exp(j w T)``, eq. (4); shape ``(nw,)``."""
+        z = z_of(w, sample_time)
+        return self.b_c + self.k_c * sample_time * z / (z - 1.0)
+
+    def filter_coefficients(self, sample_time: float):
+        """``(num, den)`` of ``Z_ci`` in powers of ``z^{-1}``: ``(b_c + k_c T - b_c z^-1)/(1 - z^-1)``."""
+        T = sample_time
+        return np.array([self.b_c + self.k_c * T, -self.b_c]), np.array([1.0, -1.0])
+
+
+@dataclass(frozen=True)
+class MassDamperCoupling:
+    """The series virtual coupling of the admittance display, eqs. (15)–(16).
+
+    Parameters
+    ----------
+    m_c : float
+        Coupling mass in kg (``> 0``).
+    b_c : float
+        Coupling damping in N·s/m (``> 0``).
+    """
+
+    m_c: float
+    b_c: float
+
+    def __post_init__(self):
+        object.__setattr__(self, "m_c", _checks.number("m_c", self.m_c, "kg", positive=True))
+        object.__setattr__(self, "b_c", _checks.number("b_c", self.b_c, "N·s/m", positive=True))
+
+    def admittance(self, w, sample_time: float) -> np.ndarray:
+        """``Y_cA(z) = 1/b_c + T z / (m_c (z - 1))``, eq. (16) with ``s -> (z-1)/(Tz)``."""
+        z = z_of(w, sample_time)
+        return 1.0 / self.b_c + sample_time * z / (self.m_c * (z - 1.0))
+
+    def impedance(self, w, sample_time: float) -> np.ndarray:
+        """``Z_cA(z) = 1 / Y_cA(z)``, shape ``(nw,)``."""
+        return 1.0 / self.admittance(w, sample_time)
+
+    def filter_coefficients(self, sample_time: float):
+        """``(num, den)`` of ``Y_cA`` in powers of ``z^{-1}``."""
+        T, b, m = sample_time, self.b_c, self.m_c
+        return np.array([1.0 / b + T / m, -1.0 / b]), np.array([1.0, -1.0])
+
+
+@dataclass(frozen=True)
+class PDController:
+    """The displacement control law of the admittance display, eqs. (13) and (30).
+
+    ``F_d = K_d(z)(v_d - v_com)`` with ``K_d(z) = k_p T z/(z - 1) + k_d`` (proportional on the
+    position error, integrated by the same rectangular rule as eq. 4; derivative on the
+    velocity error). ``k_p`` in N/m, ``k_d`` in N·s/m.
+    """
+
+    k_p: float
+    k_d: float
+
+    def __post_init__(self):
+        object.__setattr__(self, "k_p", _checks.number("k_p", self.k_p, "N/m", nonnegative=True))
+        object.__setattr__(self, "k_d", _checks.number("k_d", self.k_d, "N·s/m", nonnegative=True))
+        if self.k_p == 0 and self.k_d == 0:
+            raise ValueError("k_p and k_d cannot both be zero (there would be no position loop)")
+
+    def gain(self, w, sample_time: float) -> np.ndarray:
+        """``K_d(z)`` of eq. (30) at ``z = exp(j w T)``, shape ``(nw,)``."""
+        return SpringDamperCoupling(self.k_p, self.k_d).impedance(w, sample_time)
+
+
+# ----------------------------------------------------------------------------------------------
+# The real part of a coupling against its gain (the design in closed form, eqs. 9 and 21)
+# ----------------------------------------------------------------------------------------------
+
+
+def half_cot(w, T):
+    """``(T/2) cot(ωT/2)``: minus the imaginary part of ``T z/(z-1)`` on the unit circle."""
+    return 0.5 * T / np.tan(0.5 * np.asarray(w, dtype=float) * T)
+
+
+def largest_gain(L, c0, a, c) -> np.ndarray:
+    """Largest ``x >= 0`` with ``Re 1/(c0 + a x + j c x) >= L``, elementwise.
+
+    With ``c0 >= 0, a > 0`` the real part ``R/(R^2 + X^2)`` decreases in ``x``, so the set of
+    admissible gains is ``[0, x*]``. Returns ``x*`` (``inf`` where ``L <= 0``: every gain
+    meets the bound, ``-inf`` where even ``x = 0`` fails, i.e. ``L > 1/c0``).
+
+    ``x*`` is the larger root of ``L((c0 + a x)^2 + c^2 x^2) - (c0 + a x) = 0``, taken in the
+    form that avoids cancellation.
+    """
+    L, c0, a, c = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (L, c0, a, c)))
+    with np.errstate(all="ignore"):  # extreme gains overflow to inf, which the masks below handle
+        A = L * (a * a + c * c)
+        B = 2.0 * L * a * c0 - a
+        C = L * c0 * c0 - c0
+        disc = B * B - 4.0 * A * C
+        sq = np.sqrt(np.maximum(disc, 0.0))
+        root = np.where(B <= 0, (-B + sq) / (2.0 * A), 2.0 * C / (-B - sq))
+    out = np.where(L <= 0, np.inf, root)
+    out = np.where((L > 0) & ((C > 0) | (disc < 0)), -np.inf, out)
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
+# Step rules: one sample of each network (floats, or arrays elementwise)
+# ----------------------------------------------------------------------------------------------
+
+
+def impedance_form_step(dx, dv, k_c, b_c, T):
+    """Eq. (6), one sample: deflection ``dx`` (m) and relative velocity ``dv = v_d - v_e``
+    (m/s) to ``(dx_new, F)``, with ``F = F_d = F_e = b_c dv + k_c dx_new`` (N)."""
+    dx_new = dx + T * dv
+    return dx_new, b_c * dv + k_c * dx_new
+
+
+def hybrid_form_step(dx, F_e, k_c, b_c, T):
+    """Eq. (5), one sample: deflection ``dx`` (m) and environment force ``F_e`` (N) to
+    ``(dx_new, dv)``; the coupling passes the force (``F_d = F_e``) and the environment moves
+    at ``v_e = v_d - dv``. Eq. (4) inverted for the sample: ``F_e = (b_c + k_c T) dv + k_c dx``."""
+    dv = (F_e - k_c * dx) / (b_c + k_c * T)
+    return dx + T * dv, dv
+
+
+def admittance_form_step(p, dF, m_c, b_c, T):
+    """Eq. (17), one sample: momentum ``p`` (N·s) and ``dF = F_meas - F_e`` (N) to
+    ``(p_new, v)`` with ``v = v_com = v_e = dF / b_c + p_new / m_c`` (m/s)."""
+    p_new = p + T * dF
+    return p_new, dF / b_c + p_new / m_c
+
+
+def alternate_hybrid_form_step(p, v_e, m_c, b_c, T):
+    """Eq. (18), one sample: momentum ``p`` (N·s) and environment velocity ``v_e`` (m/s) to
+    ``(p_new, dF)``: ``v_com = v_e`` and ``F_e = F_meas - dF``. Eq. (16) inverted for the sample:
+    ``v_e = dF (1/b_c + T/m_c) + p / m_c``."""
+    dF = (v_e - p / m_c) / (1.0 / b_c + T / m_c)
+    return p + T * dF, dF
+
+
+def pd_step(e, err, k_p, k_d, T):
+    """Eq. (30), one sample: position error ``e`` (m) and velocity error ``err = v_d - v_com``
+    (m/s) to ``(e_new, F_d)`` with ``F_d = k_p e_new + k_d err`` (N)."""
+    e_new = e + T * err
+    return e_new, k_p * e_new + k_d * err
+
+
+# ----------------------------------------------------------------------------------------------
+# Step-by-step implementations (what a controller runs)
+# ----------------------------------------------------------------------------------------------
+
+
+class _Stateful:
+    def __init__(self, coupling, sample_time: float, kind):
+        self.coupling = _checks.instance("coupling", coupling, kind)
+        self.T = _checks.number("sample_time", sample_time, "s", positive=True)
+        self.state = 0.0
+
+    def reset(self, state=0.0) -> None:
+        """Set the internal state (spring deflection in m, or coupling momentum in N·s).
+
+        A scalar, or an array to run several axes or trials at once: ``step`` is elementwise.
+        """
+        self.state = np.array(state, dtype=float) if np.ndim(state) else float(state)
+
+
+class ImpedanceCouplingImplementation(_Stateful):
+    """Eq. (6): the spring–damper coupling in impedance form, for a constraint environment.
+
+    Each sample takes the device velocity ``v_d`` and the environment velocity ``v_e`` and
+    returns ``(F_d, F_e)`` with ``F_d = F_e = Z_ci(z)(v_d - v_e)``. ``state`` is the spring
+    deflection ``Δx`` in m.
+    """
+
+    def __init__(self, coupling: SpringDamperCoupling, sample_time: float):
+        super().__init__(coupling, sample_time, SpringDamperCoupling)
+
+    def step(self, v_d, v_e):
+        self.state, F = impedance_form_step(self.state, v_d - v_e, self.coupling.k_c, self.coupling.b_c, self.T)
+        return F, F
+
+
+class HybridCouplingImplementation(_Stateful):
+    """Eq. (5): the spring–damper coupling in hybrid form, for a penalty environment.
+
+    Each sample takes the device velocity ``v_d`` and the environment force ``F_e`` and returns
+    ``(F_d, v_e)``: the force passes through (``F_d = F_e``) and the environment moves with
+    ``v_e = v_d - F_e / Z_ci(z)``. ``state`` is ``Δx`` in m.
+    """
+
+    def __init__(self, coupling: SpringDamperCoupling, sample_time: float):
+        super().__init__(coupling, sample_time, SpringDamperCoupling)
+
+    def deflection_rate(self, F_e):
+        """``Δv_k`` that the coupling takes under a force ``F_e`` this sample (no state change)."""
+        return hybrid_form_step(self.state, F_e, self.coupling.k_c, self.coupling.b_c, self.T)[1]
+
+    def step(self, v_d, F_e):
+        self.state, dv = hybrid_form_step(self.state, F_e, self.coupling.k_c, self.coupling.b_c, self.T)
+        return F_e, v_d - dv
+
+
+class AdmittanceCouplingImplementation(_Stateful):
+    """Eq. (17): the mass–damper coupling in admittance form, for a penalty environment.
+
+    Each sample takes the measured force ``F_meas`` and the environment force ``F_e`` and
+    returns ``(v_com, v_e)``, both equal to ``Y_cA(z)(F_meas - F_e)``. ``state`` is the momentum
+    ``p`` of the coupling mass in N·s.
+    """
+
+    def __init__(self, coupling: MassDamperCoupling, sample_time: float):
+        super().__init__(coupling, sample_time, MassDamperCoupling)
+
+    def step(self, F_meas, F_e):
+        self.state, v = admittance_form_step(self.state, F_meas - F_e, self.coupling.m_c, self.coupling.b_c, self.T)
+        return v, v
+
+
+class AlternateHybridCouplingImplementation(_Stateful):
+    """Eq. (18): the mass–damper coupling in alternate hybrid form, for a constraint environment.
+
+    Each sample takes the measured force ``F_meas`` and the environment velocity ``v_e`` and
+    returns ``(v_com, F_e)`` with ``v_com = v_e`` and ``F_e = F_meas - Z_cA(z) v_e``.
+    ``state`` is the momentum ``p`` in N·s.
+    """
+
+    def __init__(self, coupling: MassDamperCoupling, sample_time: float):
+        super().__init__(coupling, sample_time, MassDamperCoupling)
+
+    def force_difference(self, v_e):
+        """``ΔF_k = F_meas - F_e`` that moves the coupling at ``v_e`` this sample (no state change)."""
+        return alternate_hybrid_form_step(self.state, v_e, self.coupling.m_c, self.coupling.b_c, self.T)[1]
+
+    def step(self, F_meas, v_e):
+        self.state, dF = alternate_hybrid_form_step(self.state, v_e, self.coupling.m_c, self.coupling.b_c, self.T)
+        return v_e, F_meas - dF

@@ -1,0 +1,1 @@
+"""Files: device files, scenario files, logs (the one writer)."""

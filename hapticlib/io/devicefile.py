@@ -1,0 +1,181 @@
+"""Read and write :class:`~hapticlib.model.device.Device` descriptions as TOML files.
+
+A device file describes the lumped-mass chain of eq. (25) in SI units::
+
+    name = "HBFD"                       # optional
+    sample_time = 0.001                 # s
+    masses = [0.2, 2.3, 2.0, 0.5]       # kg, from the handle to the actuator
+    stiffness = [130e3, 84e3, 874e3]    # N/m, between neighbouring masses
+    damping_ratio = 0.1                 # eq. (28) ... or `damping = [b1, b2, b3]` in N·s/m, not both
+    ground_damping = 5.0                # N·s/m at the actuator mass
+
+``stiffness`` and ``damping`` hold ``len(masses) - 1`` values (empty lists for a one-mass
+device). Exactly one of ``damping_ratio`` (the element dampers follow eq. (28)) and
+``damping`` (explicit element dampers) must be given.
+
+The keys of the file are the fields of :class:`~hapticlib.model.device.Device`, which checks
+the values (with :mod:`hapticlib._checks`); this module checks only what is particular to the
+file (its keys, and the choice between the two damping keys). Every problem -- a missing,
+unreadable, oversized or malformed file, a FIFO or device instead of a file, an unknown or
+missing key, a wrong type or list length, a value out of range, NaN or infinity -- raises a
+:class:`ValueError` (a :class:`TypeError` for a value of the wrong type) whose message starts
+with the file, names the key, the value got and what was expected, e.g.
+``hbfd.toml: masses[2] must be positive (kg), got -0.5``.
+
+Examples
+--------
+>>> from hapticlib.io.devicefile import parse_device, device_to_toml
+>>> d = parse_device('''
+... sample_time = 0.001
+... masses = [1.0]
+... stiffness = []
+... damping = []
+... ground_damping = 2.0
+... ''')
+>>> d.n, d.ground_damping
+(1, 2.0)
+>>> parse_device(device_to_toml(d)) == d
+True
+"""
+
+from __future__ import annotations
+
+import os
+
+from .. import _checks
+from ..model.device import Device
+from .files import read_text_file, toml_mapping
+
+__all__ = ["load_device", "parse_device", "device_to_toml", "ALLOWED_KEYS"]
+
+#: Every key a device file may hold, with its unit (for the error messages).
+_UNITS = {
+    "name": "a string",
+    "sample_time": "s",
+    "masses": "kg",
+    "stiffness": "N/m",
+    "damping_ratio": "dimensionless, eq. (28)",
+    "damping": "N·s/m",
+    "ground_damping": "N·s/m",
+}
+ALLOWED_KEYS = tuple(sorted(_UNITS))
+_REQUIRED = ("sample_time", "masses", "stiffness", "ground_damping")
+
+
+def load_device(path) -> Device:
+    """Load a device from a TOML file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The device file (format: see the module docstring).
+
+    Returns
+    -------
+    Device
+        The validated device.
+
+    Raises
+    ------
+    ValueError
+        If the file is missing, not a regular file, too large, unreadable, not UTF-8, not
+        valid TOML, or its contents do not describe a valid device. The message starts with
+        the path.
+    TypeError
+        If a value has the wrong type (a string for a number, say); the message starts with
+        the path.
+    """
+    source = os.fspath(path)
+    text = read_text_file(source, "device file")
+    return parse_device(text, source=source)
+
+
+def parse_device(text_or_dict, source: str = "<string>") -> Device:
+    """Build a device from TOML text or from an already-parsed mapping.
+
+    Parameters
+    ----------
+    text_or_dict : str or Mapping
+        TOML text, or the dict :func:`tomllib.loads` would return for it.
+    source : str, optional
+        Name of the origin (a file name), used at the start of every error message.
+
+    Returns
+    -------
+    Device
+        The validated device. With ``damping_ratio`` it is built by
+        :meth:`Device.from_damping_ratio`, with ``damping`` directly.
+
+    Raises
+    ------
+    ValueError
+        If the TOML is malformed or does not describe a valid device.
+    TypeError
+        If ``text_or_dict`` is neither a string nor a mapping.
+    """
+    data = toml_mapping(text_or_dict, source, "parse_device")
+    with _checks.located(source):
+        _checks.unknown_keys(data, _UNITS)
+        for key in _REQUIRED:
+            if key not in data:
+                raise ValueError(f"missing required key {key!r} ({_UNITS[key]})")
+        has_ratio, has_damping = "damping_ratio" in data, "damping" in data
+        if has_ratio and has_damping:
+            raise ValueError(f"give either 'damping_ratio' or 'damping', not both (got damping_ratio = "
+                             f"{data['damping_ratio']!r} and damping = {data['damping']!r})")
+        if not (has_ratio or has_damping):
+            raise ValueError("missing damping: give 'damping_ratio' (eq. (28)) or 'damping' "
+                             "(len(masses) - 1 values in N·s/m)")
+        name = _checks.text("name", data.get("name", "device"))
+        fields = dict(masses=data["masses"], stiffness=data["stiffness"], ground_damping=data["ground_damping"],
+                      sample_time=data["sample_time"], name=name)
+        if has_ratio:
+            return Device.from_damping_ratio(damping_ratio=data["damping_ratio"], **fields)
+        return Device(damping=data["damping"], **fields)
+
+
+def _toml_string(s: str) -> str:
+    """``s`` as a TOML basic string (quotes, backslashes and control characters escaped)."""
+    escapes = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f", "\r": "\\r"}
+    out = []
+    for ch in s:
+        if ch in escapes:
+            out.append(escapes[ch])
+        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+            out.append(f"\\u{ord(ch):04X}")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
+
+
+def _toml_list(values) -> str:
+    return "[" + ", ".join(repr(float(v)) for v in values) + "]"
+
+
+def device_to_toml(device: Device) -> str:
+    """Write a device as the TOML text of a device file.
+
+    The element dampers are written explicitly (``damping = [...]``) and every float with
+    :func:`repr`, so ``parse_device(device_to_toml(d)) == d`` holds exactly.
+
+    Parameters
+    ----------
+    device : Device
+        The device to write.
+
+    Returns
+    -------
+    str
+        TOML text (ends with a newline).
+    """
+    return "\n".join(
+        [
+            f"name = {_toml_string(device.name)}",
+            f"sample_time = {float(device.sample_time)!r}  # s",
+            f"masses = {_toml_list(device.masses)}  # kg, handle ... actuator",
+            f"stiffness = {_toml_list(device.stiffness)}  # N/m",
+            f"damping = {_toml_list(device.damping)}  # N·s/m",
+            f"ground_damping = {float(device.ground_damping)!r}  # N·s/m",
+            "",
+        ]
+    )

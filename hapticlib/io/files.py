@@ -1,0 +1,68 @@
+"""Reading the package's input files: regular files only, a size cap, UTF-8, TOML.
+
+Shared by the device files (:mod:`hapticlib.io.devicefile`) and the scenario files
+(:mod:`hapticlib.io.scenario`). Every failure is a :class:`ValueError` whose message starts
+with the path: a missing file, a directory, a FIFO, socket or device (refused without opening
+it, so that nothing hangs or reads forever), a file above :data:`MAX_BYTES`, bytes that are
+not UTF-8, malformed TOML.
+"""
+
+from __future__ import annotations
+
+import os
+import stat
+import tomllib
+from collections.abc import Mapping
+
+__all__ = ["MAX_BYTES", "read_text_file", "toml_mapping"]
+
+#: The largest input file read, in bytes (a device or scenario file is a few kB).
+MAX_BYTES = 1_000_000
+
+
+def read_text_file(source, kind: str) -> str:
+    """The UTF-8 text of a regular file of at most :data:`MAX_BYTES` bytes.
+
+    ``kind`` names the file in the messages ("device file", "scenario file").
+    """
+    source = os.fspath(source)
+    try:
+        st = os.stat(source)
+    except FileNotFoundError:
+        raise ValueError(f"{source}: no such {kind}") from None
+    except OSError as exc:
+        raise ValueError(f"{source}: cannot read {kind} ({exc.strerror or exc})") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise ValueError(f"{source}: is a directory, expected a {kind}")
+    if not stat.S_ISREG(st.st_mode):
+        raise ValueError(f"{source}: is not a regular file (a FIFO, socket or device), expected a {kind}")
+    if st.st_size > MAX_BYTES:
+        raise ValueError(f"{source}: {kind} is {st.st_size} bytes, more than the {MAX_BYTES} a {kind} may have")
+    try:
+        with open(source, "rb") as fh:
+            raw = fh.read(MAX_BYTES + 1)
+    except OSError as exc:
+        raise ValueError(f"{source}: cannot read {kind} ({exc.strerror or exc})") from None
+    if len(raw) > MAX_BYTES:
+        raise ValueError(f"{source}: {kind} is more than the {MAX_BYTES} bytes a {kind} may have")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{source}: {kind} is not valid UTF-8 (byte {exc.start}: {exc.reason})") from None
+
+
+def toml_mapping(text_or_dict, source: str, caller: str) -> dict:
+    """A dict from TOML text (malformed TOML is a ``ValueError`` naming ``source``) or a mapping.
+
+    Anything else is a ``TypeError`` naming ``caller``: a programming error, not a bad file.
+    """
+    if isinstance(text_or_dict, str):
+        try:
+            return tomllib.loads(text_or_dict)
+        except tomllib.TOMLDecodeError as exc:
+            raise ValueError(f"{source}: malformed TOML: {exc}") from None
+        except RecursionError:
+            raise ValueError(f"{source}: malformed TOML: nested too deeply") from None
+    if isinstance(text_or_dict, Mapping):
+        return dict(text_or_dict)
+    raise TypeError(f"{caller} expects TOML text or a dict, got {type(text_or_dict).__name__}")

@@ -1,0 +1,222 @@
+"""Logs: CSV tables with JSON sidecars, a manifest of checksums, and the one file writer.
+
+Every log is a CSV file (one row per sample or per trial; column names carry SI units).
+Numbers are written with one fixed format, :data:`FLOAT_FORMAT` (``%.6e``, seven significant
+digits; negative zero as zero), so the same computation gives the same bytes. The experiment
+logs in ``data/`` carry a sidecar ``NAME.json`` that says what produced them, and
+``data/MANIFEST.json`` lists every file with its sha256 (:mod:`hapticlib.report.regenerate`).
+
+**Writing.** :func:`atomic_write` is the only way this package writes a file. It writes a
+temporary file in the target's folder and renames it over the target, so that a failure,
+Ctrl-C or SIGTERM never leaves a half-written target behind: the temporary file is removed on
+any exception, and SIGTERM and SIGHUP are turned into an exception while it writes. A
+temporary file left by a process that was killed outright (SIGKILL) carries that process's
+id in its name and is removed by the next write to the same target. Only regular files are
+replaced: a directory, FIFO or device at the target's path is refused.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import io
+import json
+import os
+import re
+import signal
+import threading
+from pathlib import Path
+
+import numpy as np
+
+from .. import _checks
+
+__all__ = ["FLOAT_FORMAT", "write_csv", "read_csv", "sha256", "write_json", "json_bytes", "csv_bytes", "atomic_write",
+           "Terminated", "terminating_signals", "check_writable"]
+
+FLOAT_FORMAT = "%.6e"
+
+
+class Terminated(BaseException):
+    """SIGTERM or SIGHUP arrived (see :func:`terminating_signals`): a clean exit was asked for."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated(signum)
+
+
+@contextlib.contextmanager
+def terminating_signals():
+    """Within the block, SIGTERM and SIGHUP raise :class:`Terminated` instead of killing the
+    process outright, so that ``finally`` and ``except`` clauses run (main thread only;
+    elsewhere, and where a handler is already installed, nothing changes)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    saved = {}
+    for name in ("SIGTERM", "SIGHUP"):
+        sig = getattr(signal, name, None)
+        if sig is not None and signal.getsignal(sig) in (signal.SIG_DFL, None):
+            saved[sig] = signal.signal(sig, _raise_terminated)
+    try:
+        yield
+    finally:
+        for sig, old in saved.items():
+            signal.signal(sig, old)
+
+
+def sha256(data: bytes) -> str:
+    """Hex sha256 of ``data``."""
+    return hashlib.sha256(data).hexdigest()
+
+
+def csv_bytes(columns, rows) -> bytes:
+    """CSV text of a 2-D float array ``rows`` with header ``columns`` (fixed format, ``\\n``)."""
+    rows = _checks.array("rows", rows, dtype=float, nonempty=False, finite=False)
+    if rows.ndim != 2 or rows.shape[1] != len(columns):
+        raise ValueError(f"rows must have shape (n, {len(columns)}), got {rows.shape}")
+    buf = io.StringIO()
+    buf.write(",".join(columns) + "\n")
+    np.savetxt(buf, rows + 0.0, fmt=FLOAT_FORMAT, delimiter=",")  # + 0.0: -0.0 -> 0.0
+    return buf.getvalue().encode("ascii")
+
+
+def _name_max(directory: str) -> int:
+    try:
+        return os.pathconf(directory, "PC_NAME_MAX")
+    except (AttributeError, OSError, ValueError):
+        return 255
+
+
+_TMP = re.compile(r"^\.(?P<stem>.*)\.(?P<pid>\d+)\.tmp$")
+
+
+def _temp_name(path: Path) -> str:
+    """``.<name>.<pid>.tmp``, the name cut so that it fits the folder's name limit."""
+    tail = f".{os.getpid()}.tmp"
+    room = _name_max(str(path.parent)) - len(tail) - 1
+    return "." + path.name[:max(room, 1)] + tail
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # exists, but not ours
+        return True
+    return True
+
+
+def _remove_stale(path: Path) -> None:
+    """Remove temporary files of earlier writes to ``path`` whose process is gone."""
+    prefix = _temp_name(path).rsplit(".", 2)[0]
+    with contextlib.suppress(OSError):
+        for entry in os.scandir(path.parent):
+            m = _TMP.match(entry.name)
+            if m and entry.name.startswith(prefix + ".") and not _alive(int(m["pid"])):
+                with contextlib.suppress(OSError):
+                    os.unlink(entry.path)
+
+
+def check_writable(path, what: str = "file") -> Path:
+    """Refuse a target that :func:`atomic_write` could not replace safely, before any work.
+
+    The target must be absent or a regular file (not a directory, FIFO, socket or device),
+    in an existing folder that this process may write. Raises :class:`ValueError` naming
+    ``path``.
+    """
+    path = Path(os.fspath(path))
+    shown = str(path)
+    if shown == "":
+        raise ValueError(f"{what} path is empty")
+    if path.exists() or path.is_symlink():
+        try:
+            st = os.stat(path)
+        except OSError as exc:
+            raise ValueError(f"{shown}: cannot use as the {what} ({exc.strerror or exc})") from None
+        import stat
+
+        if stat.S_ISDIR(st.st_mode):
+            raise ValueError(f"{shown}: is a directory, expected the path of a {what}")
+        if not stat.S_ISREG(st.st_mode):
+            raise ValueError(f"{shown}: is not a regular file (a FIFO, socket or device), refusing to replace it")
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise ValueError(f"{shown}: no such directory {str(parent)!r}")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ValueError(f"{shown}: the directory {str(parent)!r} is not writable")
+    return path
+
+
+def atomic_write(path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file in the same folder and a rename.
+
+    A failure (or Ctrl-C, SIGTERM, SIGHUP) never leaves a half-written ``path`` or a temporary
+    file behind. A new file gets the permissions of the umask, an existing one keeps its own.
+
+    Raises
+    ------
+    ValueError
+        If ``path`` is not a regular file or its folder does not exist or is not writable.
+    OSError
+        If writing fails; the message names ``path``.
+    """
+    path = check_writable(path)
+    _remove_stale(path)
+    try:
+        mode = os.stat(path).st_mode & 0o777
+    except OSError:
+        umask = os.umask(0)
+        os.umask(umask)
+        mode = 0o666 & ~umask
+    tmp = path.parent / _temp_name(path)
+    with terminating_signals():
+        try:
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(data)
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.chmod(tmp, mode)
+            os.replace(tmp, path)
+        except BaseException as exc:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+            if isinstance(exc, OSError):
+                raise OSError(exc.errno, f"cannot write {path}: {exc.strerror or exc}") from None
+            raise
+
+
+def write_csv(path, columns, rows) -> str:
+    """Write a CSV atomically (:func:`csv_bytes`, :func:`atomic_write`); returns its sha256."""
+    data = csv_bytes(columns, rows)
+    atomic_write(path, data)
+    return sha256(data)
+
+
+def json_bytes(obj) -> bytes:
+    """Deterministic JSON: sorted keys, two-space indent, trailing newline."""
+    return (json.dumps(obj, indent=2, sort_keys=True, allow_nan=False) + "\n").encode("utf-8")
+
+
+def write_json(path, obj) -> str:
+    """Write deterministic JSON atomically; returns its sha256."""
+    data = json_bytes(obj)
+    atomic_write(path, data)
+    return sha256(data)
+
+
+def read_csv(path):
+    """Read a log: ``(columns, array)``."""
+    path = Path(path)
+    with open(path, encoding="ascii") as f:
+        header = f.readline().strip().split(",")
+    rows = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return header, rows

@@ -1,0 +1,194 @@
+"""Every value the paper states, in one place: value, unit, where it is stated, tolerance.
+
+Adams, Moreyra & Hannaford (1998) give their numbers in the prose of sections V and VI. Each
+is a :class:`Stated` here, in SI units. Two kinds:
+
+* **inputs** of the model (the HBFD's masses, stiffnesses, sample time, ...): used as stated,
+  ``tolerance`` is ``None``;
+* **results** the book reproduces (the designs, the impedance range, the experiments): each
+  carries the :class:`Tolerance` within which a computed value counts as reproduced (and,
+  for some, a looser one for "partly"), with the reason for its size. The chapters, the tests
+  and the fidelity table all ask :meth:`Stated.status` or :meth:`Stated.accepts`, so a
+  tolerance is written once.
+
+Nothing here computes; :mod:`hapticlib.report.fidelity` puts these beside the book's values.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["Tolerance", "Relative", "Absolute", "Between", "AtLeast", "Stated", "ALL", "INPUTS", "RESULTS"]
+
+
+class Tolerance:
+    """How close a computed value must come to a stated one."""
+
+    def accepts(self, value: float, stated: float) -> bool:  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def describe(self, unit: str = "") -> str:  # pragma: no cover - interface
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class Relative(Tolerance):
+    """``|x / stated - 1| <= rel``."""
+
+    rel: float
+
+    def accepts(self, value, stated):
+        return abs(value / stated - 1.0) <= self.rel
+
+    def describe(self, unit=""):
+        return f"{self.rel:.0%}" if self.rel >= 0.01 else f"{self.rel:g} relative"
+
+
+@dataclass(frozen=True)
+class Absolute(Tolerance):
+    """``|x - stated| <= abs``."""
+
+    abs: float
+
+    def accepts(self, value, stated):
+        return abs(value - stated) <= self.abs
+
+    def describe(self, unit=""):
+        return f"{self.abs:g} {unit}".strip()
+
+
+@dataclass(frozen=True)
+class Between(Tolerance):
+    """``low <= x <= high`` (for a value the paper says is just met, not equal)."""
+
+    low: float
+    high: float
+
+    def accepts(self, value, stated):
+        return self.low <= value <= self.high
+
+    def describe(self, unit=""):
+        return f"{self.low:g} to {self.high:g} {unit}".strip()
+
+
+@dataclass(frozen=True)
+class AtLeast(Tolerance):
+    """``x >= low`` (for a band the paper says reaches at least so far)."""
+
+    low: float
+
+    def accepts(self, value, stated):
+        return value >= self.low
+
+    def describe(self, unit=""):
+        return f">= {self.low:g} {unit}".strip()
+
+
+@dataclass(frozen=True)
+class Stated:
+    """One value of the paper.
+
+    Attributes
+    ----------
+    what : str
+        What the paper says it is.
+    value : float or tuple of float
+        The value in SI units.
+    unit : str
+        Its unit.
+    where : str
+        Section, equation or figure.
+    tolerance : Tolerance or None
+        Within it a reproduction counts as ``reproduced``; ``None`` for an input.
+    partly : Tolerance or None
+        A looser band that counts as ``partly`` reproduced.
+    why : str
+        Why the tolerance is what it is.
+    """
+
+    what: str
+    value: object
+    unit: str
+    where: str
+    tolerance: Tolerance | None = None
+    partly: Tolerance | None = None
+    why: str = ""
+
+    @property
+    def is_input(self) -> bool:
+        return self.tolerance is None
+
+    def accepts(self, x: float) -> bool:
+        """``x`` reproduces this value within the tolerance."""
+        if self.tolerance is None:
+            raise ValueError(f"{self.what} is an input of the model, not a result: it has no tolerance")
+        return bool(self.tolerance.accepts(float(x), float(self.value)))
+
+    def status(self, x: float) -> str:
+        """``"reproduced"``, ``"partly"`` or ``"not reproduced"``."""
+        if self.accepts(x):
+            return "reproduced"
+        if self.partly is not None and self.partly.accepts(float(x), float(self.value)):
+            return "partly"
+        return "not reproduced"
+
+    def describe_tolerance(self) -> str:
+        return "input" if self.tolerance is None else self.tolerance.describe(self.unit)
+
+
+#: Tolerance of every simulated experiment against the paper's experiment: the paper tuned its
+#: couplings by hand in coarse steps, and the stand-in is not the HBFD.
+SIM = Relative(0.20)
+
+# ---- section V: the HBFD (inputs) -----------------------------------------------------------
+MASSES = Stated("HBFD masses m1..m4, handle to actuator", (0.2, 2.3, 2.0, 0.5), "kg", "section V")
+STIFFNESS = Stated("HBFD stiffnesses k1..k3, worst case (stage centred)", (130e3, 84e3, 874e3), "N/m", "section V")
+DAMPING_RATIO = Stated("damping ratio of the flexible elements", 0.1, "", "section V, eq. (28)")
+B4 = Stated("rigid-body damping b4", 5.0, "N·s/m", "section V")
+SAMPLE_TIME = Stated("sample period T", 1.0e-3, "s", "section V")
+ENCODER_RESOLUTION = Stated("encoder resolution", 0.015e-3, "m", "section V")
+FORCE_RESOLUTION = Stated("load-cell resolution", 0.05, "N", "section V")
+CONTINUOUS_FORCE = Stated("continuous force output of the HBFD", 100.0, "N", "section V")
+PEAK_FORCE = Stated("peak force output of the HBFD", 400.0, "N", "section V")
+
+# ---- section VI: the environments (inputs) --------------------------------------------------
+K_OBJ = Stated("penalty stiffness of a rigid virtual object", 500e3, "N/m", "section VI, eq. (29)")
+M_E = Stated("mass of the moving object O_e, admittance environment", 0.02, "kg", "section VI")
+
+# ---- section VI: the impedance display ------------------------------------------------------
+BC1 = Stated("coupling damping b_c1 (and b_c2)", 100.0, "N·s/m", "section VI")
+KC1 = Stated("k_c1: largest k_c meeting eq. (9) with b_c1, 'just barely'", 110e3, "N/m", "section VI, Fig. 5",
+             Between(110e3, 121e3), why="110 kN/m must meet (9) and lie within 10 % of the largest k_c that does: the "
+             "paper iterated by hand in round steps")
+B4_HINDSIGHT = Stated("hindsight rigid-body damping", 1.2, "N·s/m", "section VI")
+KC_HINDSIGHT = Stated("design k_c with b4 = 1.2 N·s/m", 50e3, "N/m", "section VI", Relative(0.05),
+                      why="'would have yielded k_c = 50 kN/m': a round number")
+KC2 = Stated("experimental k_c2, largest stable in the worst case", 50e3, "N/m", "section VI, Fig. 5", SIM, SIM,
+             why="a simulated stand-in against a hand-tuned experiment")
+K_MAX = Stated("k_max, stiffness of a rigid virtual object as felt", 24.5e3, "N/m", "section VI, Fig. 6",
+               Relative(0.01), why="three significant digits")
+B_MIN = Stated("b_min, free-motion damping of the impedance display", 5.0, "N·s/m", "section VI, Fig. 6",
+               Relative(0.01), why="the open-loop b4")
+M_FREE_IMPEDANCE = Stated("free-motion inertia of the impedance display, '~5 kg'", 5.0, "kg", "section VI",
+                          Relative(0.02), why="'~5 kg'")
+
+# ---- section VI: the admittance display -----------------------------------------------------
+KP = Stated("PD loop k_p", 50e3, "N/m", "section VI, eq. (30)")
+KD = Stated("PD loop k_d", 100.0, "N·s/m", "section VI, eq. (30)")
+MC1 = Stated("m_c1: smallest m_c meeting eq. (21), with b_c1", 31.0, "kg", "section VI, Fig. 7", Relative(0.10),
+             Relative(0.25), why="10 %: a hand-iterated, round-number design; within 25 % partly")
+BC1_ADMITTANCE = Stated("b_c1 of the admittance coupling", 1550.0, "N·s/m", "section VI, Fig. 7")
+MC2 = Stated("experimental m_c2, smallest stable in the worst case", 8.0, "kg", "section VI, Fig. 7", SIM, SIM,
+             why="a simulated stand-in against a hand-tuned experiment")
+BC2_ADMITTANCE = Stated("experimental b_c2 of the admittance coupling", 400.0, "N·s/m", "section VI, Fig. 7")
+B_FREE_ADMITTANCE = Stated("free-motion damping of the admittance display, '~0'", 0.0, "N·s/m", "section VI",
+                           Absolute(0.5), why="'~0 N·s/m'")
+M_FREE_ADMITTANCE = Stated("free-motion inertia of the admittance display, '~8 kg'", 8.0, "kg", "section VI",
+                           Relative(0.05), why="'~8 kg'")
+LOW_ZMIN_BAND = Stated("band where the impedance display has the lower |Z_min|, '1 to 100 rad/s'", 100.0, "rad/s",
+                       "section VI, Fig. 6", AtLeast(100.0), AtLeast(10.0),
+                       why="the crossing must reach the band's upper end; 'partly' if it is above 10 rad/s")
+
+ALL = {k: v for k, v in globals().items() if isinstance(v, Stated)}
+INPUTS = {k: v for k, v in ALL.items() if v.is_input}
+RESULTS = {k: v for k, v in ALL.items() if not v.is_input}

@@ -1,0 +1,1 @@
+"""The book's results: the simulated experiments, their logs' regeneration, the fidelity table, figures."""

@@ -1,0 +1,103 @@
+"""The package's layout: layers import only downward, and the equation index is true."""
+
+import ast
+import importlib
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import hapticlib
+
+PKG = Path(hapticlib.__file__).parent
+
+#: Layers, bottom to top: a module may import from its own layer and the ones below.
+RANK = {"hapticlib": 0, "paper": 0, "_checks": 0, "model": 1, "design": 2, "sim": 3, "io": 4, "report": 5, "cli": 6,
+        "__main__": 6}
+
+
+def modules():
+    for p in sorted(PKG.rglob("*.py")):
+        rel = p.relative_to(PKG).with_suffix("")
+        parts = ("hapticlib", *rel.parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        yield ".".join(parts), p
+
+
+def layer(name: str) -> str:
+    parts = name.split(".")
+    return parts[1] if len(parts) > 1 else "hapticlib"
+
+
+def imported(name: str, path: Path):
+    """Absolute names of the hapticlib modules (or packages) a module imports."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for a in node.names:
+                if a.name.startswith("hapticlib"):
+                    yield a.name
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[: len(base) - node.level + 1]
+                mod = ".".join(base + ([node.module] if node.module else []))
+            else:
+                mod = node.module or ""
+            if mod.startswith("hapticlib"):
+                if mod == "hapticlib" or node.module is None:
+                    for a in node.names:
+                        yield f"{mod}.{a.name}" if f"{mod}.{a.name}".split(".")[1] in RANK else mod
+                else:
+                    yield mod
+
+
+def test_every_module_is_in_a_layer():
+    for name, _ in modules():
+        assert layer(name) in RANK, name
+
+
+@pytest.mark.parametrize("name, path", list(modules()), ids=lambda x: x if isinstance(x, str) else "")
+def test_imports_only_go_down(name, path):
+    own = RANK[layer(name)]
+    for target in imported(name, path):
+        assert RANK[layer(target)] <= own, f"{name} (layer {layer(name)}) imports {target} (layer {layer(target)})"
+
+
+def test_importing_the_package_imports_no_layer():
+    code = "import sys, hapticlib; print(sorted(m for m in sys.modules if m.startswith('hapticlib')))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "['hapticlib']"
+
+
+def test_a_design_does_not_import_the_simulator():
+    """The design verbs stay fast: no numba, no simulator, no experiments."""
+    code = ("import sys; from hapticlib.cli import main; main(['design', 'impedance', 'data/devices/hbfd.toml', "
+            "'--bc', '100', '--n', '100']); print(sorted(m for m in sys.modules if m.startswith(('numba', 'hapticlib.sim', "
+            "'hapticlib.report', 'pandas', 'matplotlib', 'control'))))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=PKG.parent).stdout
+    assert out.strip().splitlines()[-1] == "[]"
+
+
+@pytest.mark.parametrize("eq, target", sorted(hapticlib.EQUATIONS.items()))
+def test_equation_index_names_real_functions_that_cite_the_equation(eq, target):
+    mod_name, _, attr = target.partition(".")
+    parts = target.split(".")
+    for i in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:i]))
+            rest = parts[i:]
+            break
+        except ModuleNotFoundError:
+            continue
+    for a in rest:
+        obj = getattr(obj, a)
+    number = re.search(r"\((\d+)\)", eq).group(1)
+    doc = obj.__doc__ or ""
+    cites = re.search(rf"eqs?\.\s*\(?(?:[\d, –()-]|and)*\b{number}\b", doc, re.IGNORECASE)
+    assert cites, f"{target} does not cite {eq}"
