@@ -1,13 +1,25 @@
-"""Speed of the simulator (issue: 10 s trial >= 200x real time; 50 gains x 5 s sweep < 10 s).
+"""Speed of the simulator, measured against baselines run in the same process.
 
 Run on demand from the repository root: ``python benchmarks/bench_simulator.py``.
 
-Baseline, in the same process: the plain-Python reference loop of ``tests/reference_loop.py``
-(the same physics built from the step-by-step coupling object and numpy), timed on a shorter
-run and scaled per sample. The compiled kernel is timed after one warm-up call (numba
-compiles it once per machine and caches it).
+1. **Targets of the simulator issue**: a 10 s HBFD trial at 1 kHz with 4 sub-steps per sample
+   at least 200x faster than real time, and a sweep of 50 coupling gains x 5 s trials with
+   their stability verdicts under 10 s. Baseline: the plain-Python reference loop of
+   ``tests/reference_loop.py`` (the same physics built from the step-by-step coupling object
+   and numpy; a test checks the two agree), timed on 1 s and scaled per sample.
+2. **Batches** (the layout issue): trial-samples per second for batches of 1, 50 and 500
+   trials of the impedance display's worst case, with the package's loop (trials innermost,
+   blocks of trials on all cores for large batches) and with the loop as it was before
+   (``benchmarks/baseline_kernel.py``: trials outermost, one serial loop), on the same
+   constants and the same initial state (the compiled loops alone: ``simulate`` adds the
+   exact discretization and the checks of its result). Both give the same log, bit for bit
+   (checked, and equal to ``simulate``'s).
+
+The compiled loops are timed after one warm-up call (numba compiles once per machine and
+caches). Exit status 1 if a target of part 1 is not met or the two loops disagree.
 """
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -16,13 +28,16 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
+from baseline_kernel import run_old  # noqa: E402
 from reference_loop import reference_run  # noqa: E402
 
 from hapticlib.model.device import hbfd  # noqa: E402
+from hapticlib.sim import kernel  # noqa: E402
 from hapticlib.sim.environment import HalfPlane, Scene  # noqa: E402
 from hapticlib.sim.human import GRASPS, Intent  # noqa: E402
-from hapticlib.sim.simulator import Setup, simulate
+from hapticlib.sim.simulator import Setup, kernel_params, simulate  # noqa: E402
 from hapticlib.sim.verdict import stability_verdict  # noqa: E402
 
 R = 0.005
@@ -45,33 +60,68 @@ def best(f, repeat=3):
     return min(times)
 
 
-def main():
+def targets():
     t0 = time.perf_counter()
     simulate(setup(0.1), [50e3, 100.0], progress=False)  # compile (or load the cache)
     compile_s = time.perf_counter() - t0
-
     s10 = setup(10.0)
     t_trial = best(lambda: simulate(s10, [50e3, 100.0], progress=False))
     s_ref = setup(1.0)
     t_ref = best(lambda: reference_run(s_ref, 50e3, 100.0), repeat=1) * (s10.n_steps / s_ref.n_steps)
-
-    s5 = setup(5.0, delay=True, coulomb=1.0, intent=Intent(waypoints=((0, 0, 0), (0.2, 0.002, 0), (0.5, 0.002, 0)), release_time=0.5))
+    s5 = setup(5.0, delay=True, coulomb=1.0, intent=Intent(waypoints=((0, 0, 0), (0.2, 0.002, 0), (0.5, 0.002, 0)),
+                                                           release_time=0.5))
     gains = np.c_[np.linspace(10e3, 200e3, 50), np.full(50, 100.0)]
     t_sweep = best(lambda: stability_verdict(simulate(s5, gains, progress=False), after=0.5), repeat=2)
     t_sweep_ref = 50 * t_ref / 2  # 50 trials of 5 s with the reference loop, per-sample scaling
-
-    rows = [
-        ("10 s HBFD trial, 4 sub-steps", t_trial, t_ref),
-        ("50 gains x 5 s sweep + verdicts", t_sweep, t_sweep_ref),
-    ]
     print(f"numba compile or cache load: {compile_s:.2f} s (once per process)")
     print(f"{'run':34s} {'hapticlib (s)':>14s} {'reference (s)':>14s} {'speed-up':>9s}")
-    for name, t, ref in rows:
+    for name, t, ref in (("10 s HBFD trial, 4 sub-steps", t_trial, t_ref),
+                         ("50 gains x 5 s sweep + verdicts", t_sweep, t_sweep_ref)):
         print(f"{name:34s} {t:14.4f} {ref:14.2f} {ref / t:8.0f}x")
     rt = 10.0 / t_trial
     print(f"10 s trial: {rt:.0f}x faster than real time (target >= 200x): {'yes' if rt >= 200 else 'NO'}")
     print(f"sweep of 50 x 5 s: {t_sweep:.3f} s (target < 10 s): {'yes' if t_sweep < 10 else 'NO'}")
-    return 0 if rt >= 200 and t_sweep < 10 else 1
+    return rt >= 200 and t_sweep < 10
+
+
+def batches():
+    s = Setup(device=hbfd(1.2), display="impedance", environment="impedance",
+              scene=Scene(objects=(HalfPlane((R, 0), (-1, 0)), HalfPlane((-R, 0), (1, 0))), radius=R),
+              grasp=GRASPS["rigid"], intent=Intent(waypoints=((0, 0, 0), (0.2, 0.01, 0)), release_time=0.5),
+              duration=1.0, delay=True, coulomb=1.0)
+    P = kernel_params(s)
+    N = s.n_steps
+    same = True
+    print(f"\nbatches: impedance display, penalty walls, {N} samples a trial, {os.cpu_count()} cores")
+    print(f"{'trials':>7s} {'hapticlib (trial-samples/s)':>28s} {'before (trial-samples/s)':>25s} {'ratio':>6s}")
+    n = s.device.n
+    threads = os.cpu_count() or 1
+
+    def run_new(gains, nb):
+        S = kernel.State(z=np.zeros((2, 2 * n, nb)), xenc_prev=np.zeros((2, nb)), xe=np.zeros((2, nb)),
+                         ve=np.zeros((2, nb)), cst=np.zeros((2, nb)), ex=np.zeros((2, nb)),
+                         fc_prev=np.zeros((2, nb)), vcom_prev=np.zeros((2, nb)))
+        log = np.zeros((N, 16, nb))
+        kernel.run(0, N, P, S, gains, log, threads)
+        return log.transpose(2, 0, 1)
+
+    for nb in (1, 50, 500):
+        gains = np.c_[np.linspace(10e3, 300e3, nb), np.full(nb, 100.0)]
+        z0 = np.zeros((nb, 2, 2 * n))
+        new = run_new(gains, nb)
+        same &= bool(np.array_equal(new, run_old(P, gains, nb, N, z0)))
+        same &= bool(np.array_equal(new, simulate(s, gains, progress=False).log))
+        t_new = best(lambda: run_new(gains, nb))
+        t_old = best(lambda: run_old(P, gains, nb, N, z0))
+        print(f"{nb:7d} {nb * N / t_new:28.3g} {nb * N / t_old:25.3g} {t_old / t_new:6.2f}")
+    print(f"the two loops give the same log, bit for bit: {'yes' if same else 'NO'}")
+    return same
+
+
+def main():
+    ok = targets()
+    ok &= batches()
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

@@ -93,9 +93,14 @@ def tustin_s(w, sample_time: float) -> np.ndarray:
 
 
 def backward_difference(w, sample_time: float) -> np.ndarray:
-    """The backward difference ``(z - 1)/(T z)`` at ``z = exp(j w T)`` (eqs. 2, 16, 30)."""
-    z = z_of(w, sample_time)
-    return (z - 1.0) / (sample_time * z)
+    """The backward difference ``(z - 1)/(T z)`` at ``z = exp(j w T)`` (eqs. 2, 16, 30):
+    ``(1 - cos wT + j sin wT) / T``."""
+    T = _checks.number("sample_time", sample_time, "s", positive=True)
+    theta = _checks.frequencies("w", w) * T
+    out = np.empty(theta.shape, dtype=complex)
+    out.real = 2.0 * np.sin(0.5 * theta) ** 2 / T  # 1 - cos, without cancellation at low frequency
+    out.imag = np.sin(theta) / T
+    return out
 
 
 def _points(s) -> np.ndarray:
@@ -126,9 +131,82 @@ def compliance(device: Device, s) -> np.ndarray:
     return np.linalg.inv(dyn)
 
 
-#: A pivot of the tridiagonal elimination smaller than this fraction of its row is treated as
-#: unsafe (the elimination has no pivoting), and that frequency is solved densely instead.
+#: A pivot of the chain recursion smaller than this fraction of its terms is treated as unsafe
+#: (the recursion does not pivot), and that frequency is solved densely instead.
 _PIVOT_FLOOR = 1e-8
+
+
+def _columns(device: Device, s: np.ndarray, imaginary: bool = False):
+    """The columns ``H e_1`` and ``-H e_n`` of the compliance, each ``(n, ns)`` (mass first).
+
+    The chain's equations, solved by the recursion of its dynamic stiffnesses (a continued
+    fraction, O(n) per frequency, vectorized over ``s``). With ``c_i = k_i + b_i s`` the
+    element between masses ``i`` and ``i+1``:
+
+    * from the actuator end, ``Z_{n-1} = m_{n-1} s^2 + b_g s`` and
+      ``Z_i = m_i s^2 + r_i Z_{i+1}``, ``r_i = c_i / (c_i + Z_{i+1})``: the stiffness of the
+      sub-chain below mass ``i``; then a unit force on the handle moves it by ``x_0 = 1/Z_0``
+      and ``x_{i+1} = r_i x_i``;
+    * from the handle end, ``W_0 = m_0 s^2``, ``W_i = m_i s^2 + t_{i-1} W_{i-1}`` (plus
+      ``b_g s`` at the last mass), ``t_i = c_i / (c_i + W_i)``; a force ``-1`` on the actuator
+      mass moves it by ``y_{n-1} = -1/W_{n-1}`` and ``y_{i-1} = t_{i-1} y_i``.
+
+    These are the pivots of the tridiagonal elimination of ``M s^2 + B s + K``, written so that
+    nothing cancels: at low frequency ``Z_0`` is the small ``M s^2 + b_g s`` of the whole body,
+    not a difference of spring constants. The recursion does not pivot. On the imaginary axis
+    ``s = j w`` (``imaginary=True``: the caller vouches for it) of a chain whose every damper
+    is positive (including the ground damper), ``Im c_i > 0`` and ``Im Z_i >= 0``, so no
+    ``c_i + Z_{i+1}`` can vanish (it is a pivot of a complex symmetric matrix with a positive
+    definite imaginary part, for which elimination without pivoting is stable: Higham 1998).
+    Anywhere else every pivot is checked, and a frequency whose pivot falls below ``1e-8`` of
+    its terms is solved densely instead.
+    """
+    n = device.n
+    ns = s.size
+    s2 = s * s
+    m = device.masses
+    c = [device.stiffness[i] + device.damping[i] * s for i in range(n - 1)]
+    ground = device.ground_damping * s
+    stable = imaginary and all(b > 0 for b in device.damping) and device.ground_damping > 0
+    bad = np.zeros(ns, dtype=bool)
+
+    def ratio(ci, Zi):
+        den = ci + Zi
+        if not stable:
+            bad[...] |= ~(np.abs(den) > _PIVOT_FLOOR * (np.abs(ci) + np.abs(Zi)))
+        return np.divide(ci, den, out=den)
+
+    x = np.empty((n, ns), dtype=complex)
+    y = np.empty((n, ns), dtype=complex)
+    with np.errstate(all="ignore"):
+        r = [None] * (n - 1)
+        Z = m[n - 1] * s2 + ground
+        for i in range(n - 2, -1, -1):
+            r[i] = ratio(c[i], Z)
+            Z *= r[i]
+            Z += m[i] * s2
+        np.divide(1.0, Z, out=x[0])
+        for i in range(n - 1):
+            np.multiply(r[i], x[i], out=x[i + 1])
+        t = [None] * (n - 1)
+        W = m[0] * s2
+        if n == 1:
+            W += ground
+        for i in range(1, n):
+            t[i - 1] = ratio(c[i - 1], W)
+            W *= t[i - 1]
+            W += m[i] * s2
+            if i == n - 1:
+                W += ground
+        np.divide(-1.0, W, out=y[-1])
+        for i in range(n - 1, 0, -1):
+            np.multiply(t[i - 1], y[i], out=y[i - 1])
+    bad |= ~np.isfinite(x.sum(axis=0) + y.sum(axis=0))
+    if np.any(bad):
+        H = compliance(device, s[bad])
+        x[:, bad] = H[:, :, 0].T
+        y[:, bad] = -H[:, :, -1].T
+    return x, y
 
 
 def chain_positions(device: Device, s) -> np.ndarray:
@@ -136,57 +214,15 @@ def chain_positions(device: Device, s) -> np.ndarray:
 
     ``F_h`` acts on the first mass, ``-F_d`` on the last (eq. 25): the columns are ``H e_1``
     and ``-H e_n`` of the compliance ``H(s) = (M s^2 + B s + K)^{-1}``. ``M s^2 + B s + K`` is
-    symmetric tridiagonal, so both columns come from one elimination (Thomas' algorithm),
-    O(n) per frequency and vectorized over ``s``. It does not pivot: where a pivot falls below
-    ``1e-8`` of its row (near an anti-resonance of a sub-chain) the frequency is solved
+    symmetric tridiagonal, so both columns come from O(n) sweeps per frequency, vectorized
+    over ``s`` (see :func:`_columns`); near an anti-resonance of a sub-chain, where a pivot of
+    these sweeps (which do not pivot) falls below ``1e-8`` of its row, the frequency is solved
     densely instead, so the result is always that of a pivoting solver.
     """
     s = _points(s)
     _check_work(device, s.size)
-    n = device.n
-    m = np.asarray(device.masses)
-    k = np.asarray(device.stiffness)
-    b = np.asarray(device.damping)
-    bg = np.zeros(n)
-    bg[-1] = device.ground_damping
-    kk = np.zeros(n)
-    bb = np.zeros(n)
-    kk[:-1] += k
-    kk[1:] += k
-    bb[:-1] += b
-    bb[1:] += b
-    ss = s[:, None]
-    diag = ss * ss * m + ss * (bb + bg) + kk  # (ns, n)
-    off = -(ss * b + k)  # (ns, n - 1): the sub- and super-diagonal
-    rhs = np.zeros((s.size, n, 2), dtype=complex)
-    rhs[:, 0, 0] = 1.0
-    rhs[:, -1, 1] -= 1.0
-    X = np.empty_like(rhs)
-    cp = np.empty((s.size, max(n - 1, 0)), dtype=complex)
-    rp = np.empty_like(rhs)
-    bad = np.zeros(s.size, dtype=bool)
-    with np.errstate(all="ignore"):
-        piv = diag[:, 0]
-        scale = np.abs(diag[:, 0]) + (np.abs(off[:, 0]) if n > 1 else 0.0)
-        bad |= ~(np.abs(piv) > _PIVOT_FLOOR * scale)
-        if n > 1:
-            cp[:, 0] = off[:, 0] / piv
-        rp[:, 0] = rhs[:, 0] / piv[:, None]
-        for i in range(1, n):
-            piv = diag[:, i] - off[:, i - 1] * cp[:, i - 1]
-            scale = np.abs(diag[:, i]) + np.abs(off[:, i - 1]) + (np.abs(off[:, i]) if i < n - 1 else 0.0)
-            bad |= ~(np.abs(piv) > _PIVOT_FLOOR * scale)
-            if i < n - 1:
-                cp[:, i] = off[:, i] / piv
-            rp[:, i] = (rhs[:, i] - off[:, i - 1, None] * rp[:, i - 1]) / piv[:, None]
-        X[:, -1] = rp[:, -1]
-        for i in range(n - 2, -1, -1):
-            X[:, i] = rp[:, i] - cp[:, i, None] * X[:, i + 1]
-    bad |= ~np.all(np.isfinite(X), axis=(1, 2))
-    if np.any(bad):
-        H = compliance(device, s[bad])
-        X[bad] = np.stack([H[:, :, 0], -H[:, :, -1]], axis=-1)
-    return X
+    x, y = _columns(device, s, imaginary=bool(np.all(s.real == 0) and np.all(s.imag > 0)))
+    return np.stack([x.T, y.T], axis=-1)
 
 
 def _port_outputs(X: np.ndarray) -> np.ndarray:
@@ -238,20 +274,44 @@ def discrete_twoport(device: Device, w, *, measured_force: bool = True, element:
         by ``(z - 1)/(T z)``.
     """
     T = device.sample_time
-    s = tustin_s(w, T)
-    bd = backward_difference(w, T)
-    X = chain_positions(device, s)
-    P = _port_outputs(X)  # positions per force = Y(s)/s
-    Y = np.empty_like(P)
-    Y[:, :, 0] = s[:, None] * P[:, :, 0]  # Tustin of Y(s), human column
-    Y[:, :, 1] = P[:, :, 1] * bd[:, None]  # Tustin of Y(s)/s, times (z-1)/(Tz)
-    if not measured_force:
-        return Y, None
-    F = _force_of_positions(device, X, s, element, sign)
-    Fm = np.empty_like(F)
-    Fm[:, 0] = F[:, 0]
-    Fm[:, 1] = F[:, 1] / s * bd
+    w = _checks.frequencies("w", w, T)
+    _check_work(device, w.size)
+    if measured_force:
+        measured_force_row(device, element, sign)  # checks element and sign
+    Y = np.empty((w.size, 2, 2), dtype=complex)
+    Fm = np.empty((w.size, 2), dtype=complex) if measured_force else None
+    for k in range(0, w.size, _BLOCK):  # blocks of frequencies stay in the cache
+        _twoport_block(device, w[k:k + _BLOCK], Y[k:k + _BLOCK], None if Fm is None else Fm[k:k + _BLOCK],
+                       int(element), float(sign))
     return Y, Fm
+
+
+#: Frequencies per block: small blocks stay in the cache and reuse memory.
+_BLOCK = 1024
+
+
+def _twoport_block(device: Device, w, Y, Fm, e: int, sign: float) -> None:
+    """Eq. (2) (and the measured force) on one block of frequencies, into ``Y`` and ``Fm``."""
+    T = device.sample_time
+    half = 0.5 * w * T
+    s = 1j * (2.0 / T) * np.tan(half)  # Tustin's s on the unit circle
+    bd = np.empty(w.shape, dtype=complex)  # (z - 1)/(T z) = (1 - cos wT + j sin wT)/T, without cancellation
+    bd.real = 2.0 * np.sin(half) ** 2 / T
+    bd.imag = np.sin(2.0 * half) / T
+    x, y = _columns(device, s, imaginary=True)  # positions per F_h and per F_d, (n, nw)
+    np.multiply(s, x[0], out=Y[:, 0, 0])  # Tustin of Y(s), human column
+    np.multiply(-s, x[-1], out=Y[:, 1, 0])
+    np.multiply(y[0], bd, out=Y[:, 0, 1])  # Tustin of Y(s)/s, times (z-1)/(Tz)
+    np.multiply(-y[-1], bd, out=Y[:, 1, 1])
+    if Fm is None:
+        return
+    # The force in element e is what accelerates the masses above it (no ground damper there):
+    # f_e = F_h - s^2 sum_{i <= e} m_i x_i. Computed so, it does not cancel at low frequency, as
+    # the deflection k_e (x_e - x_{e+1}) would.
+    m_above = np.asarray(device.masses[: e + 1])[:, None]
+    s2 = s * s
+    Fm[:, 0] = sign * (1.0 - s2 * (m_above * x[: e + 1]).sum(axis=0))
+    Fm[:, 1] = sign * (-s * (m_above * y[: e + 1]).sum(axis=0)) * bd
 
 
 def discrete_admittance(device: Device, w) -> np.ndarray:

@@ -110,11 +110,13 @@ def _interp(t, times, pos, axis):
     return pos[n - 1, axis], 0.0
 
 
-@njit(cache=True)
-def _control(P, S, b, g1, g2, vd, fm, fd, fw):
-    """Coupling and environment of trial ``b`` for this sample: fills ``fd`` and ``fw``."""
+@njit(cache=True, inline="always")
+def _control(P, xe, ve, cst, ex, fc_prev, vcom_prev, hp, ci, pv, po, b, g1, g2, vd, fm, fd, fw):
+    """Coupling and environment of trial ``b`` for this sample: fills ``fd`` and ``fw``.
+
+    The state arrays come unpacked from :class:`State` (and the scene's from :class:`Params`),
+    so that the loop touches each once per call, not once per use."""
     T = P.T
-    xe, ve, cst = S.xe, S.ve, S.cst
     if P.display == 0:
         k_c = g1
         b_c = g2
@@ -123,7 +125,7 @@ def _control(P, S, b, g1, g2, vd, fm, fd, fw):
             c = T / (b_c + k_c * T)
             axx = xe[0, b] + T * vd[0] + c * k_c * cst[0, b]
             ayy = xe[1, b] + T * vd[1] + c * k_c * cst[1, b]
-            x_, y_, fwx, fwy = penalty_step(axx, ayy, c, P.k_obj, P.radius, P.hp, P.ci, P.pv, P.po)
+            x_, y_, fwx, fwy = penalty_step(axx, ayy, c, P.k_obj, P.radius, hp, ci, pv, po)
             fw[0] = fwx
             fw[1] = fwy
             for a in range(2):
@@ -138,7 +140,7 @@ def _control(P, S, b, g1, g2, vd, fm, fd, fw):
             m_e = P.m_e
             vs0 = (m_e * ve[0, b] / T + (b_c + k_c * T) * vd[0] + k_c * cst[0, b]) / (m_e / T + b_c + k_c * T)
             vs1 = (m_e * ve[1, b] / T + (b_c + k_c * T) * vd[1] + k_c * cst[1, b]) / (m_e / T + b_c + k_c * T)
-            x_, y_, touched = project_out(xe[0, b] + T * vs0, xe[1, b] + T * vs1, P.radius, P.hp, P.ci, P.pv, P.po)
+            x_, y_, touched = project_out(xe[0, b] + T * vs0, xe[1, b] + T * vs1, P.radius, hp, ci, pv, po)
             for a in range(2):
                 xn = x_ if a == 0 else y_
                 vnew = (xn - xe[a, b]) / T
@@ -152,8 +154,8 @@ def _control(P, S, b, g1, g2, vd, fm, fd, fw):
         if P.delay:
             for a in range(2):
                 tmp = fd[a]
-                fd[a] = S.fc_prev[a, b]
-                S.fc_prev[a, b] = tmp
+                fd[a] = fc_prev[a, b]
+                fc_prev[a, b] = tmp
     else:
         m_c = g1
         b_c = g2
@@ -164,7 +166,7 @@ def _control(P, S, b, g1, g2, vd, fm, fd, fw):
             c = T * cY
             axx = xe[0, b] + T * (fm[0] * cY + cst[0, b] / m_c)
             ayy = xe[1, b] + T * (fm[1] * cY + cst[1, b] / m_c)
-            x_, y_, fwx, fwy = penalty_step(axx, ayy, c, P.k_obj, P.radius, P.hp, P.ci, P.pv, P.po)
+            x_, y_, fwx, fwy = penalty_step(axx, ayy, c, P.k_obj, P.radius, hp, ci, pv, po)
             fw[0] = fwx
             fw[1] = fwy
             for a in range(2):
@@ -181,7 +183,7 @@ def _control(P, S, b, g1, g2, vd, fm, fd, fw):
             m_e = P.m_e
             vs0 = (m_e * ve[0, b] / T + fm[0] + cst[0, b] / (m_c * cY)) / (m_e / T + 1.0 / cY)
             vs1 = (m_e * ve[1, b] / T + fm[1] + cst[1, b] / (m_c * cY)) / (m_e / T + 1.0 / cY)
-            x_, y_, touched = project_out(xe[0, b] + T * vs0, xe[1, b] + T * vs1, P.radius, P.hp, P.ci, P.pv, P.po)
+            x_, y_, touched = project_out(xe[0, b] + T * vs0, xe[1, b] + T * vs1, P.radius, hp, ci, pv, po)
             for a in range(2):
                 xn = x_ if a == 0 else y_
                 vnew = (xn - xe[a, b]) / T
@@ -199,18 +201,20 @@ def _control(P, S, b, g1, g2, vd, fm, fd, fw):
         for a in range(2):
             vc = vc0 if a == 0 else vc1
             if P.delay:
-                prev = S.vcom_prev[a, b]
-                S.vcom_prev[a, b] = vc
+                prev = vcom_prev[a, b]
+                vcom_prev[a, b] = vc
                 vc = prev
-            ne, F = _pd(S.ex[a, b], vd[a] - vc, P.k_p, P.k_d, T)
-            S.ex[a, b] = ne
+            ne, F = _pd(ex[a, b], vd[a] - vc, P.k_p, P.k_d, T)
+            ex[a, b] = ne
             fd[a] = F
 
 
 @njit(cache=True)
 def _block(k0, k1, b0, b1, P, S, gains, log):
     """Samples ``k0 .. k1 - 1`` of trials ``b0 .. b1 - 1``."""
-    z = S.z
+    z, xenc_prev, xe, ve, cst, ex, fc_prev, vcom_prev = S
+    Ad, Bd, noise, times, pos = P.Ad, P.Bd, P.noise, P.times, P.pos
+    hp, ci, pv, po = P.hp, P.ci, P.pv, P.po
     n2 = z.shape[1]
     n = n2 // 2
     T = P.T
@@ -224,23 +228,25 @@ def _block(k0, k1, b0, b1, P, S, gains, log):
     u1 = np.zeros(nb)
     acc = np.zeros(nb)
     znew = np.zeros((n2, nb))
+    zone = np.zeros(n2)
     for k in range(k0, k1):
         t = k * T
         for b in range(b0, b1):
             # 1. sensing
             for a in range(2):
                 xenc = _quant(z[a, n - 1, b], P.q_enc)
-                vd[a] = (xenc - S.xenc_prev[a, b]) / T
-                S.xenc_prev[a, b] = xenc
+                vd[a] = (xenc - xenc_prev[a, b]) / T
+                xenc_prev[a, b] = xenc
                 if n >= 2:
                     f = P.k1_lc * (z[a, 0, b] - z[a, 1, b]) + P.b1_lc * (z[a, n, b] - z[a, n + 1, b])
-                    if P.noise.shape[0] > 0:
-                        f += P.noise[k, a]
+                    if noise.shape[0] > 0:
+                        f += noise[k, a]
                     fm[a] = _quant(f, P.q_f)
                 else:
                     fm[a] = 0.0
             # 2. coupling and environment
-            _control(P, S, b, gains[b, 0], gains[b, 1], vd, fm, fd, fw)
+            _control(P, xe, ve, cst, ex, fc_prev, vcom_prev, hp, ci, pv, po, b, gains[b, 0], gains[b, 1], vd, fm, fd,
+                     fw)
             # 3. log: the state at the sampling instant and this sample's commands
             for a in range(2):
                 log[k, _X_H + a, b] = z[a, 0, b]
@@ -248,19 +254,19 @@ def _block(k0, k1, b0, b1, P, S, gains, log):
                 log[k, _V_D + a, b] = vd[a]
                 log[k, _F_MEAS + a, b] = fm[a]
                 log[k, _F_D + a, b] = fd[a]
-                log[k, _X_E + a, b] = S.xe[a, b]
+                log[k, _X_E + a, b] = xe[a, b]
                 log[k, _F_W + a, b] = fw[a]
                 fd_all[a, b - b0] = fd[a]
         for a in range(2):
-            xsp, vsp = _interp(t, P.times, P.pos, a)
+            xsp, vsp = _interp(t, times, pos, a)
             for b in range(b0, b1):
                 log[k, _X_SP + a, b] = xsp
-        # 4. device, exact over sub-steps, force held; one loop across the batch
-        for s in range(P.n_sub):
-            ts = t + s * h
+        # 4. device, exact over sub-steps, force held
+        for sub in range(P.n_sub):
+            ts = t + sub * h
             ph = 0 if ts < P.t_release else 1
             for a in range(2):
-                xsp, vsp = _interp(ts, P.times, P.pos, a)
+                xsp, vsp = _interp(ts, times, pos, a)
                 for j in range(nb):
                     sat = z[a, n2 - 1, b0 + j] / P.v_s
                     if sat > 1.0:
@@ -268,26 +274,56 @@ def _block(k0, k1, b0, b1, P, S, gains, log):
                     elif sat < -1.0:
                         sat = -1.0
                     u1[j] = -P.coulomb * sat
-                for i in range(n2):
+                if nb >= _ACROSS_FROM:
+                    _device_across(z[a], Ad[ph], Bd[ph], fd_all[a], u1, xsp, vsp, b0, acc, znew)
+                else:  # trial by trial, in registers (the same terms in the same order)
                     for j in range(nb):
-                        acc[j] = 0.0
-                    for m in range(n2):
-                        c = P.Ad[ph, i, m]
-                        for j in range(nb):
-                            acc[j] += c * z[a, m, b0 + j]
-                    c0 = P.Bd[ph, i, 0]
-                    c1 = P.Bd[ph, i, 1]
-                    c2 = P.Bd[ph, i, 2]
-                    c3 = P.Bd[ph, i, 3]
-                    for j in range(nb):
-                        acc[j] += c0 * fd_all[a, j]
-                        acc[j] += c1 * u1[j]
-                        acc[j] += c2 * xsp
-                        acc[j] += c3 * vsp
-                        znew[i, j] = acc[j]
-                for i in range(n2):
-                    for j in range(nb):
-                        z[a, i, b0 + j] = znew[i, j]
+                        b = b0 + j
+                        for i in range(n2):
+                            v = 0.0
+                            for m in range(n2):
+                                v += Ad[ph, i, m] * z[a, m, b]
+                            v = v + Bd[ph, i, 0] * fd_all[a, j]
+                            v = v + Bd[ph, i, 1] * u1[j]
+                            v = v + Bd[ph, i, 2] * xsp
+                            zone[i] = v + Bd[ph, i, 3] * vsp
+                        for i in range(n2):
+                            z[a, i, b] = zone[i]
+
+
+#: From this many trials in a block the device update runs across the trials (vectorized);
+#: below, trial by trial in registers. Both add the same terms in the same order.
+_ACROSS_FROM = 8
+
+
+@njit(cache=True)
+def _device_across(za, Ad, Bd, fd, u1, xsp, vsp, b0, acc, znew):
+    """One exact sub-step of the chains of trials ``b0 ..`` (``za[i, trial]``), across the batch."""
+    n2 = za.shape[0]
+    nb = acc.shape[0]
+    for i in range(n2):
+        for j in range(nb):
+            acc[j] = 0.0
+        for m in range(n2):
+            c = Ad[i, m]
+            zr = za[m]
+            for j in range(nb):
+                acc[j] += c * zr[b0 + j]
+        c0 = Bd[i, 0]
+        c1 = Bd[i, 1]
+        c2 = Bd[i, 2]
+        c3 = Bd[i, 3]
+        zi = znew[i]
+        for j in range(nb):
+            v = acc[j] + c0 * fd[j]
+            v = v + c1 * u1[j]
+            v = v + c2 * xsp
+            zi[j] = v + c3 * vsp
+    for i in range(n2):
+        zr = za[i]
+        zi = znew[i]
+        for j in range(nb):
+            zr[b0 + j] = zi[j]
 
 
 @njit(cache=True, parallel=True)
@@ -308,7 +344,7 @@ def run(k0: int, k1: int, P: Params, S: State, gains: np.ndarray, log: np.ndarra
     """
     nb = gains.shape[0]
     if threads > 1 and nb >= PARALLEL_FROM:
-        nblocks = min(nb, 4 * threads)
+        nblocks = max(1, min(threads, nb // _ACROSS_FROM))  # one block a core, each long enough to vectorize
         bounds = np.linspace(0, nb, nblocks + 1).round().astype(np.int64)
         _blocks(k0, k1, bounds, P, S, gains, log)
     else:

@@ -68,7 +68,7 @@ from .environment import Scene
 from .human import GRASPS, Grasp, Intent
 from .plant import discrete_plant
 
-__all__ = ["Setup", "Result", "CHANNELS", "DISPLAYS", "ENVIRONMENTS", "simulate", "MAX_WORK"]
+__all__ = ["Setup", "Result", "CHANNELS", "DISPLAYS", "ENVIRONMENTS", "simulate", "kernel_params", "MAX_WORK"]
 
 DISPLAYS = kernel.DISPLAYS
 ENVIRONMENTS = kernel.ENVIRONMENTS
@@ -225,6 +225,39 @@ def _gains(setup: Setup, gains) -> np.ndarray:
     return g
 
 
+def kernel_params(setup: Setup) -> kernel.Params:
+    """The compiled loop's constants for a set-up (:class:`hapticlib.sim.kernel.Params`)."""
+    _checks.instance("setup", setup, Setup)
+    dev = setup.device
+    T = dev.sample_time
+    n = dev.n
+    n_sub = int(setup.substeps)
+    N = setup.n_steps
+    h = T / n_sub
+    Ad0, Bd0 = discrete_plant(dev, setup.grasp, h)
+    Ad1, Bd1 = discrete_plant(dev, setup.after_release, h)
+    t_release = math.inf if setup.intent.release_time is None else float(setup.intent.release_time)
+    times, pos = setup.intent.arrays()
+    hp, ci, pv, po = setup.scene.arrays()
+    m_last = dev.masses[-1]
+    v_s = max(1e-4, 4.0 * setup.coulomb * h / m_last) if setup.coulomb > 0 else 1.0
+    kp = kd = 0.0
+    if setup.controller is not None:
+        kp, kd = setup.controller.k_p, setup.controller.k_d
+    if setup.force_noise > 0:  # one noise sequence, shared by the trials of a batch
+        noise = np.random.Generator(np.random.PCG64(setup.seed)).normal(0.0, setup.force_noise, (N, 2))
+    else:
+        noise = np.zeros((0, 2))
+    return kernel.Params(
+        T=float(T), n_sub=n_sub, Ad=np.stack([Ad0, Ad1]), Bd=np.stack([Bd0, Bd1]), t_release=t_release,
+        display=DISPLAYS.index(setup.display), environment=ENVIRONMENTS.index(setup.environment),
+        k_p=float(kp), k_d=float(kd), delay=bool(setup.delay), coulomb=float(setup.coulomb), v_s=float(v_s),
+        q_enc=float(setup.encoder_resolution), q_f=float(setup.force_resolution),
+        k1_lc=float(dev.stiffness[0]) if n >= 2 else 0.0, b1_lc=float(dev.damping[0]) if n >= 2 else 0.0,
+        noise=noise, times=times, pos=pos, radius=float(setup.scene.radius), k_obj=float(setup.scene.k_obj),
+        m_e=float(setup.scene.m_e), hp=hp, ci=ci, pv=pv, po=po)
+
+
 def simulate(setup: Setup, gains, *, progress: bool | None = None, chunk: int = 2000, threads: int | None = None) -> Result:
     """Run a batch of trials that differ only in their coupling gains.
 
@@ -269,29 +302,7 @@ def simulate(setup: Setup, gains, *, progress: bool | None = None, chunk: int = 
     if float(nb) * N * 2 * N_CH > MAX_LOG:
         raise ValueError(f"the log is too large: {nb} trials x {N} samples x {2 * N_CH} columns, above "
                          f"{MAX_LOG:.3g} numbers; shorten the duration or use fewer trials")
-    h = T / n_sub
-    Ad0, Bd0 = discrete_plant(dev, setup.grasp, h)
-    Ad1, Bd1 = discrete_plant(dev, setup.after_release, h)
-    t_release = math.inf if setup.intent.release_time is None else float(setup.intent.release_time)
-    times, pos = setup.intent.arrays()
-    hp, ci, pv, po = setup.scene.arrays()
-    m_last = dev.masses[-1]
-    v_s = max(1e-4, 4.0 * setup.coulomb * h / m_last) if setup.coulomb > 0 else 1.0
-    kp = kd = 0.0
-    if setup.controller is not None:
-        kp, kd = setup.controller.k_p, setup.controller.k_d
-    if setup.force_noise > 0:  # one noise sequence, shared by the trials of a batch
-        noise = np.random.Generator(np.random.PCG64(setup.seed)).normal(0.0, setup.force_noise, (N, 2))
-    else:
-        noise = np.zeros((0, 2))
-    P = kernel.Params(
-        T=float(T), n_sub=n_sub, Ad=np.stack([Ad0, Ad1]), Bd=np.stack([Bd0, Bd1]), t_release=t_release,
-        display=DISPLAYS.index(setup.display), environment=ENVIRONMENTS.index(setup.environment),
-        k_p=float(kp), k_d=float(kd), delay=bool(setup.delay), coulomb=float(setup.coulomb), v_s=float(v_s),
-        q_enc=float(setup.encoder_resolution), q_f=float(setup.force_resolution),
-        k1_lc=float(dev.stiffness[0]) if n >= 2 else 0.0, b1_lc=float(dev.damping[0]) if n >= 2 else 0.0,
-        noise=noise, times=times, pos=pos, radius=float(setup.scene.radius), k_obj=float(setup.scene.k_obj),
-        m_e=float(setup.scene.m_e), hp=hp, ci=ci, pv=pv, po=po)
+    P = kernel_params(setup)
     x0, y0 = float(setup.start[0]), float(setup.start[1])
     q = setup.encoder_resolution
     z = np.zeros((2, 2 * n, nb))

@@ -1,0 +1,117 @@
+"""Benchmark: the fast paths of the layout issue, each a ratio measured in one process.
+
+Run on demand (not collected by pytest)::
+
+    python benchmarks/bench_responses.py
+
+1. **Responses.** The HBFD's discrete two-port of eq. (2) and its measured force on a
+   10^4-point grid, ``hapticlib.model.discretize.discrete_twoport`` (one O(n) recursion per
+   frequency, vectorized), against python-control's ``frequency_response`` of the same model:
+   the continuous state space of eqs. (25)-(27) (``tests/test_discretize.py::state_space``),
+   mapped by ``control.c2d(..., 'tustin')``, for the velocity outputs with the load cell, the
+   position outputs and the load cell's integral (the actuator column of eq. 2 is divided by
+   s), on the same grid. Target: at least 150x faster; both routes agree to
+   1e-9.
+2. **Long chains.** The same responses of a 64-mass chain against a 4-mass chain. Target:
+   at most 25x the time (the work grows as the number of masses, not its cube).
+3. **Start-up.** ``python -m hapticlib design impedance data/devices/hbfd.toml --bc 100`` as a
+   whole process against ``python -c "import numpy, scipy.linalg"``. Target: at most 1.3x.
+
+Times are the best of several repeats. Exit status 0 if every target is met, 1 otherwise.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+import timeit
+from pathlib import Path
+
+import control
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))
+
+from test_discretize import state_space  # noqa: E402  (the tests' independent python-control model)
+
+from hapticlib.model.device import Device, hbfd  # noqa: E402
+from hapticlib.model.discretize import backward_difference, discrete_twoport, frequency_grid  # noqa: E402
+
+N = 10_000
+TARGET_CONTROL = 150.0
+TARGET_CHAIN = 25.0
+TARGET_STARTUP = 1.3
+
+
+def best_s(fn, repeat=7):
+    timer = timeit.Timer(fn)
+    number, _ = timer.autorange()
+    return min(timer.repeat(repeat=repeat, number=number)) / number
+
+
+def control_route(device, w):
+    """``(Y, Fm)`` of eq. (2) through python-control, frequency first."""
+    T = device.sample_time
+    vel = control.c2d(state_space(device, ["v_h", "-v_d", "F_meas"]), T, "tustin")
+    pos = control.c2d(state_space(device, ["x_h", "-x_d"]), T, "tustin")  # Y(s)/s
+    force = control.c2d(state_space(device, ["F_meas"]) * control.tf([1], [1, 0]), T, "tustin")  # F_meas/s
+    Hv = np.moveaxis(vel.frequency_response(w).complex, -1, 0)
+    Hx = np.moveaxis(pos.frequency_response(w).complex, -1, 0)
+    Hf = np.moveaxis(force.frequency_response(w).complex, -1, 0)
+    bd = backward_difference(w, T)
+    Y = np.empty((len(w), 2, 2), dtype=complex)
+    Y[:, :, 0] = Hv[:, :2, 0]
+    Y[:, :, 1] = Hx[:, :, 1] * bd[:, None]
+    Fm = np.stack([Hv[:, 2, 0], Hf[:, 0, 1] * bd], axis=-1)
+    return Y, Fm
+
+
+def chain(n: int) -> Device:
+    """A chain of ``n`` equal masses with the HBFD's total mass, 10 % damping ratio."""
+    return Device.from_damping_ratio([5.0 / n] * n, [1e5 * n] * (n - 1), 0.1, 5.0, 1e-3, name=f"{n} masses")
+
+
+def process_s(cmd, repeat=7) -> float:
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True, cwd=ROOT)
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def main() -> int:
+    d = hbfd()
+    w = frequency_grid(d.sample_time, 1.0, N)
+    Y, Fm = discrete_twoport(d, w)
+    Yc, Fmc = control_route(d, w)
+    err = max(np.max(np.abs(Y - Yc) / np.abs(Yc).max()), np.max(np.abs(Fm - Fmc) / np.abs(Fmc).max()))
+    t_ours = best_s(lambda: discrete_twoport(d, w))
+    t_ctrl = best_s(lambda: control_route(d, w), repeat=3)
+    r1 = t_ctrl / t_ours
+
+    c4, c64 = chain(4), chain(64)
+    t4 = best_s(lambda: discrete_twoport(c4, w))
+    t64 = best_s(lambda: discrete_twoport(c64, w))
+    r2 = t64 / t4
+
+    py = sys.executable
+    t_base = process_s([py, "-c", "import numpy, scipy.linalg"])
+    t_design = process_s([py, "-m", "hapticlib", "design", "impedance", "data/devices/hbfd.toml", "--bc", "100"])
+    r3 = t_design / t_base
+
+    ok = [r1 >= TARGET_CONTROL and err < 1e-9, r2 <= TARGET_CHAIN, r3 <= TARGET_STARTUP]
+    print(f"python-control {control.__version__}, numpy {np.__version__}; {N} grid points")
+    print(f"1. HBFD responses (Y and F_meas): hapticlib {t_ours * 1e3:.2f} ms, python-control {t_ctrl * 1e3:.1f} ms: "
+          f"{r1:.0f}x (target >= {TARGET_CONTROL:g}x), agree to {err:.1e} relative: {'yes' if ok[0] else 'NO'}")
+    print(f"2. 64-mass chain {t64 * 1e3:.1f} ms, 4-mass chain {t4 * 1e3:.2f} ms: {r2:.1f}x (target <= {TARGET_CHAIN:g}x): "
+          f"{'yes' if ok[1] else 'NO'}")
+    print(f"3. 'design impedance' process {t_design * 1e3:.0f} ms, 'import numpy, scipy.linalg' {t_base * 1e3:.0f} ms: "
+          f"{r3:.2f}x (target <= {TARGET_STARTUP:g}x): {'yes' if ok[2] else 'NO'}")
+    return 0 if all(ok) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
