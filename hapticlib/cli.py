@@ -2,16 +2,23 @@
 
 ::
 
-    python -m hapticlib design impedance DEVICE.toml --bc 100 [--wmin 1] [--json]
-    python -m hapticlib zwidth impedance DEVICE.toml --kc 50e3 --bc 100 [--wmin 1] [--json]
-    python -m hapticlib design admittance DEVICE.toml --kp 50e3 --kd 100 --ratio 50 [--wmin 1] [--json]
-    python -m hapticlib zwidth admittance DEVICE.toml --kp 50e3 --kd 100 --mc 8 --bc 400 [--wmin 1] [--json]
+    python -m hapticlib design impedance DEVICE.toml --bc 100 [--model eq2|sampled] [--wmin 1] [--json]
+    python -m hapticlib zwidth impedance DEVICE.toml --kc 50e3 --bc 100 [--model ...] [--wmin 1] [--json]
+    python -m hapticlib design admittance DEVICE.toml --kp 50e3 --kd 100 --ratio 50 [--model ...] [--json]
+    python -m hapticlib zwidth admittance DEVICE.toml --kp 50e3 --kd 100 --mc 8 --bc 400 [--model ...] [--json]
+    python -m hapticlib verify impedance DEVICE.toml --kc 50e3 --bc 100 [--delay] [--json]
+    python -m hapticlib verify admittance DEVICE.toml --kp 50e3 --kd 100 --mc 31 --bc 1550 [--delay] [--json]
     python -m hapticlib simulate SCENARIO.toml --out LOG.csv [--json]
     python -m hapticlib experiments regenerate [--check] [--data DIR] [--only NAME ...]
 
 Bad input (a device-file or scenario-file error, a negative or non-finite option, a missing
 option) prints one line on stderr and exits with status 2, never a traceback, and writes no
 file. ``--json`` prints one JSON object.
+
+Every coupling that ``design`` and ``zwidth`` print is checked in the exact sampled loop
+(:func:`hapticlib.sim.exact.verify`, without the implementation delay): the JSON says
+``verified`` and ``worst_radius``, the text adds a warning line when the check fails. Both also
+report Llewellyn's precondition, the largest pole of the two-port (``max_pole``).
 """
 
 from __future__ import annotations
@@ -69,12 +76,17 @@ def _count(text: str) -> int:
     return n
 
 
-def _common(p: argparse.ArgumentParser) -> None:
+def _common(p: argparse.ArgumentParser, grid: bool = True) -> None:
     p.add_argument("device", metavar="DEVICE.toml", help="device file (see data/devices/hbfd.toml)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
+    if not grid:
+        return
+    p.add_argument("--model", choices=("eq2", "sampled"), default="eq2",
+                   help="discrete model of the device: the paper's eq. (2) (default) or the exact sampled-data model "
+                   "(exact hold, first-difference velocity in both columns)")
     p.add_argument("--wmin", type=_number("--wmin", "rad/s", allow_zero=False), default=1.0,
                    help="lowest frequency of the design grid in rad/s (default 1); the grid runs up to Nyquist pi/T")
     p.add_argument("--n", type=_count, default=10_000, help="number of grid points (default 10000)")
-    p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -130,6 +142,30 @@ def build_parser() -> argparse.ArgumentParser:
     za.add_argument("--kd", type=_number("--kd", "N*s/m", allow_zero=True), required=True, help="PD derivative gain k_d in N*s/m")
     za.add_argument("--mc", type=_number("--mc", "kg", allow_zero=False), required=True, help="coupling mass m_c in kg")
     za.add_argument("--bc", type=_number("--bc", "N*s/m", allow_zero=False), required=True, help="coupling damping b_c in N*s/m")
+
+    ver = verbs.add_parser("verify", help="check a coupling in the exact sampled loop against passive terminations",
+                           description="Search a family of passive terminations (human grasps m_H (kg), b_H (N*s/m), "
+                           "k_H (N/m) from 0 to 10 kg, 1e3 N*s/m, 1e7 N/m; a pinned object, free motion, spring walls) "
+                           "for the worst exact sampled loop (exact zero-order hold, first-difference velocity, the "
+                           "coupling as implemented), and report its spectral radius: below 1 is stable. A "
+                           "falsification search, not a proof.")
+    vkinds = ver.add_subparsers(dest="display", metavar="DISPLAY", parser_class=_Parser)
+    vkinds.required = True
+    vi = vkinds.add_parser("impedance", help="spring-damper coupling k_c, b_c", description="Impedance display with "
+                           "the coupling k_c (N/m), b_c (N*s/m) of eq. (4).")
+    _common(vi, grid=False)
+    vi.add_argument("--kc", type=_number("--kc", "N/m", allow_zero=True), required=True, help="coupling stiffness k_c in N/m")
+    vi.add_argument("--bc", type=_number("--bc", "N*s/m", allow_zero=True), required=True, help="coupling damping b_c in N*s/m")
+    vi.add_argument("--delay", action="store_true", help="with the one-sample implementation delay")
+    va = vkinds.add_parser("admittance", help="PD loop k_p, k_d and mass-damper coupling m_c, b_c",
+                           description="Admittance display with the PD loop k_p (N/m), k_d (N*s/m) of eq. (30) and "
+                           "the coupling m_c (kg), b_c (N*s/m) of eq. (16).")
+    _common(va, grid=False)
+    va.add_argument("--kp", type=_number("--kp", "N/m", allow_zero=True), required=True, help="PD proportional gain k_p in N/m")
+    va.add_argument("--kd", type=_number("--kd", "N*s/m", allow_zero=True), required=True, help="PD derivative gain k_d in N*s/m")
+    va.add_argument("--mc", type=_number("--mc", "kg", allow_zero=False), required=True, help="coupling mass m_c in kg")
+    va.add_argument("--bc", type=_number("--bc", "N*s/m", allow_zero=False), required=True, help="coupling damping b_c in N*s/m")
+    va.add_argument("--delay", action="store_true", help="with the one-sample implementation delay")
 
     sim = verbs.add_parser("simulate", help="simulate one trial of a scenario file, write its log, judge stability",
                            description="Simulate one trial of the sampled-data haptic simulation described by a "
@@ -214,53 +250,125 @@ def _experiments(args) -> tuple[dict, str, int]:
     return {"check": False, "written": files}, f"wrote {len(files)} files under {data}", 0
 
 
+def _check(device, display, coupling, controller=None, delay=False):
+    """The verification of a coupling in the exact sampled loop (``sim.exact.verify``)."""
+    from .sim.exact import verify
+
+    return verify(device, display, coupling, controller=controller, delay=delay)
+
+
+def _verified(v, what="this coupling") -> tuple[dict, str]:
+    out = {"verified": v.stable, "worst_radius": v.worst_radius}
+    if v.stable:
+        return out, ""
+    g = v.worst_grasp
+    wall = f" (k_wall = {v.k_wall:g} N/m)" if v.environment == "wall" else ""
+    return out, (f"\nWARNING: {what} is UNSTABLE in the exact sampled loop (spectral radius {v.worst_radius:.6g} > 1, "
+                 f"grasp m_H = {g.mass:.3g} kg, b_H = {g.damping:.3g} N*s/m, k_H = {g.stiffness:.3g} N/m, "
+                 f"{v.environment}{wall}); see 'python -m hapticlib verify'")
+
+
+def _precondition(poles) -> tuple[dict, str]:
+    import numpy as np
+
+    top = float(np.max(np.abs(poles)))
+    ok = top <= 1.0 + 1e-9
+    return {"max_pole": top, "precondition": ok}, ("" if ok else f"\nWARNING: the two-port has a pole outside the unit "
+                                                   f"circle (|p| = {top:.6g}): Llewellyn's criteria do not apply")
+
+
 def _run(args) -> tuple[dict, str]:
     if args.verb == "simulate":
         return _simulate(args)
-    from .design.admittance import design_admittance
+    from .design.admittance import design_admittance, display_poles
     from .design.couplings import MassDamperCoupling, PDController, SpringDamperCoupling
     from .design.impedance import design_impedance
     from .design.zwidth import admittance_report, impedance_report
     from .io.devicefile import load_device
+    from .model.discretize import twoport_poles
 
     device = load_device(args.device)
-    common = {"device": device.name, "wmin": args.wmin, "n": args.n}
+    if args.verb == "verify":
+        return _verify(args, device)
+    common = {"device": device.name, "model": args.model, "wmin": args.wmin, "n": args.n}
+    grid = f"grid {args.n} points from {args.wmin:g} rad/s to Nyquist, model {args.model}"
     if args.verb == "design" and args.display == "impedance":
-        r = design_impedance(device, args.bc, args.wmin, args.n)
+        r = design_impedance(device, args.bc, args.wmin, args.n, model=args.model)
         out = {"kc_max": r.kc_max, "bc": r.b_c, "feasible": r.feasible, "w_bind": r.w_bind, **common}
         text = (f"{device.name}: impedance display, b_c = {r.b_c:g} N*s/m\n"
                 f"largest k_c meeting eq. (9): {r.kc_max:.6g} N/m ({r.kc_max / 1e3:.4g} kN/m)"
                 + ("" if r.feasible else " -- no k_c works with this b_c") + "\n"
-                f"the bound binds at {r.w_bind:.4g} rad/s (grid {args.n} points from {args.wmin:g} rad/s to Nyquist)")
+                f"the bound binds at {r.w_bind:.4g} rad/s ({grid})")
+        pre, warn_p = _precondition(twoport_poles(device, args.model))
+        checked, warn = ({"verified": None, "worst_radius": None}, "")
+        if r.feasible and (r.kc_max > 0 or r.b_c > 0):
+            checked, warn = _verified(_check(device, "impedance", SpringDamperCoupling(r.kc_max, r.b_c)), "this design")
     elif args.verb == "design":
-        r = design_admittance(device, PDController(args.kp, args.kd), args.ratio, args.wmin, args.n)
+        pd = PDController(args.kp, args.kd)
+        r = design_admittance(device, pd, args.ratio, args.wmin, args.n, model=args.model)
         out = {"mc_min": r.mc_min, "bc_min": r.bc_min, "ratio": r.ratio, "kp": args.kp, "kd": args.kd,
                "feasible": r.feasible, "w_bind": r.w_bind, **common}
         text = (f"{device.name}: admittance display, k_p = {args.kp:g} N/m, k_d = {args.kd:g} N*s/m, "
                 f"b_c/m_c = {r.ratio:g} 1/s\n"
                 f"smallest coupling meeting eq. (21): m_c = {r.mc_min:.5g} kg, b_c = {r.bc_min:.5g} N*s/m"
                 + ("" if r.feasible else " -- no finite coupling works") + "\n"
-                f"the bound binds at {r.w_bind:.4g} rad/s (grid {args.n} points from {args.wmin:g} rad/s to Nyquist)")
+                f"the bound binds at {r.w_bind:.4g} rad/s ({grid})")
+        pre, warn_p = _precondition(display_poles(device, pd, args.model))
+        checked, warn = ({"verified": None, "worst_radius": None}, "")
+        if r.feasible and r.mc_min > 0:
+            checked, warn = _verified(_check(device, "admittance", MassDamperCoupling(r.mc_min, r.bc_min), pd),
+                                      "this design")
     elif args.display == "impedance":
-        rep = impedance_report(device, SpringDamperCoupling(args.kc, args.bc), args.wmin, args.n)
+        coupling = SpringDamperCoupling(args.kc, args.bc)
+        rep = impedance_report(device, coupling, args.wmin, args.n, model=args.model)
         f = rep.figures
         out = {"unconditionally_stable": rep.unconditionally_stable, "k_max": f.k_max, "b_min": f.b_min,
                "m_min": f.m_min, "kc": args.kc, "bc": args.bc, **common}
         text = (f"{device.name}: impedance display, k_c = {args.kc:g} N/m, b_c = {args.bc:g} N*s/m\n"
-                f"unconditionally stable (eq. 8): {'yes' if rep.unconditionally_stable else 'no'}\n"
+                f"unconditionally stable (eq. 8, {args.model}): {'yes' if rep.unconditionally_stable else 'no'}\n"
                 f"k_max = {f.k_max:.5g} N/m, b_min = {f.b_min:.4g} N*s/m, m_min = {f.m_min:.4g} kg "
                 f"(at {f.w0:g} rad/s)")
+        pre, warn_p = _precondition(twoport_poles(device, args.model))
+        checked, warn = _verified(_check(device, "impedance", coupling))
     else:
-        rep = admittance_report(device, PDController(args.kp, args.kd), MassDamperCoupling(args.mc, args.bc),
-                                args.wmin, args.n)
+        pd = PDController(args.kp, args.kd)
+        coupling = MassDamperCoupling(args.mc, args.bc)
+        rep = admittance_report(device, pd, coupling, args.wmin, args.n, model=args.model)
         f = rep.figures
         out = {"unconditionally_stable": rep.unconditionally_stable, "k_max": f.k_max, "b_min": f.b_min,
                "m_min": f.m_min, "kp": args.kp, "kd": args.kd, "mc": args.mc, "bc": args.bc, **common}
         text = (f"{device.name}: admittance display, k_p = {args.kp:g} N/m, k_d = {args.kd:g} N*s/m, "
                 f"m_c = {args.mc:g} kg, b_c = {args.bc:g} N*s/m\n"
-                f"unconditionally stable (eq. 20): {'yes' if rep.unconditionally_stable else 'no'}\n"
+                f"unconditionally stable (eq. 20, {args.model}): {'yes' if rep.unconditionally_stable else 'no'}\n"
                 f"k_max = {f.k_max:.5g} N/m, b_min = {f.b_min:.4g} N*s/m, m_min = {f.m_min:.4g} kg "
                 f"(at {f.w0:g} rad/s)")
+        pre, warn_p = _precondition(display_poles(device, pd, args.model))
+        checked, warn = _verified(_check(device, "admittance", coupling, pd))
+    return {**out, **pre, **checked}, text + warn_p + warn
+
+
+def _verify(args, device) -> tuple[dict, str]:
+    from .design.couplings import MassDamperCoupling, PDController, SpringDamperCoupling
+    from .sim.exact import DEFAULT_FAMILY
+
+    if args.display == "impedance":
+        coupling, pd = SpringDamperCoupling(args.kc, args.bc), None
+        what = f"k_c = {args.kc:g} N/m, b_c = {args.bc:g} N*s/m"
+        gains = {"kc": args.kc, "bc": args.bc}
+    else:
+        coupling, pd = MassDamperCoupling(args.mc, args.bc), PDController(args.kp, args.kd)
+        what = f"k_p = {args.kp:g} N/m, k_d = {args.kd:g} N*s/m, m_c = {args.mc:g} kg, b_c = {args.bc:g} N*s/m"
+        gains = {"kp": args.kp, "kd": args.kd, "mc": args.mc, "bc": args.bc}
+    v = _check(device, args.display, coupling, pd, args.delay)
+    out = {**v.as_dict(), "device": device.name, "display": args.display, **gains}
+    g = v.worst_grasp
+    wall = f", k_wall = {v.k_wall:g} N/m" if v.environment == "wall" else ""
+    text = (f"{device.name}: {args.display} display, {what}, delay {'on' if args.delay else 'off'}\n"
+            f"{'stable' if v.stable else 'UNSTABLE'} in the exact sampled loop: worst spectral radius "
+            f"{v.worst_radius:.6g} ({'below' if v.stable else 'not below'} 1) of {v.checked} loops tried\n"
+            f"worst termination: grasp m_H = {g.mass:.4g} kg, b_H = {g.damping:.4g} N*s/m, k_H = {g.stiffness:.4g} N/m; "
+            f"environment {v.environment}{wall}\n"
+            f"family: {DEFAULT_FAMILY.describe()}; a falsification search, not a proof")
     return out, text
 
 

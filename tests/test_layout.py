@@ -75,10 +75,12 @@ def test_importing_the_package_imports_no_layer():
 
 
 def test_a_design_does_not_import_the_simulator():
-    """The design verbs stay fast: no numba, no simulator, no experiments."""
+    """The design verbs stay fast: no numba, no compiled simulator, no experiments, no scipy (the
+    verification of a design needs only the exact loops)."""
     code = ("import sys; from hapticlib.cli import main; main(['design', 'impedance', 'data/devices/hbfd.toml', "
-            "'--bc', '100', '--n', '100']); print(sorted(m for m in sys.modules if m.startswith(('numba', 'hapticlib.sim', "
-            "'hapticlib.report', 'pandas', 'matplotlib', 'control'))))")
+            "'--bc', '100', '--n', '100']); print(sorted(m for m in sys.modules if m.startswith(('numba', "
+            "'hapticlib.sim.kernel', 'hapticlib.sim.simulator', 'hapticlib.report', 'pandas', 'matplotlib', 'control', "
+            "'scipy'))))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          cwd=PKG.parent).stdout
     assert out.strip().splitlines()[-1] == "[]"

@@ -20,7 +20,7 @@ import numpy as np
 
 from .. import _checks
 from ..model.device import Device
-from ..model.discretize import discrete_twoport, frequency_grid
+from ..model.discretize import actuator_state_space, discrete_twoport, frequency_grid, twoport_poles
 from ..model.twoport import p22_bound
 from .couplings import PDController, half_cot, largest_gain
 from .impedance import with_p22
@@ -36,6 +36,7 @@ __all__ = [
     "admittance_boundary",
     "admittance_Yp",
     "admittance_zwidth",
+    "display_poles",
 ]
 
 
@@ -70,10 +71,11 @@ def admittance_display(Y, Fm, Kd) -> np.ndarray:
     return G
 
 
-def display_G(device: Device, controller: PDController, w, element=0, sign=+1.0) -> np.ndarray:
-    """``G`` of eq. (14) for a device and a PD loop on the grid ``w``, ``(nw, 2, 2)``."""
+def display_G(device: Device, controller: PDController, w, element=0, sign=+1.0, model: str = "eq2") -> np.ndarray:
+    """``G`` of eq. (14) for a device and a PD loop on the grid ``w``, ``(nw, 2, 2)``; ``model`` is
+    the discrete model of the device (:mod:`hapticlib.model.discretize`)."""
     _checks.instance("controller", controller, PDController)
-    Y, Fm = discrete_twoport(device, w, element=element, sign=sign)
+    Y, Fm = discrete_twoport(device, w, element=element, sign=sign, model=model)
     return admittance_display(Y, Fm, controller.gain(w, device.sample_time))
 
 
@@ -103,6 +105,8 @@ class AdmittanceDesign:
         ``False`` if no finite mass meets the bound (e.g. ``Re G11 <= 0`` somewhere).
     wmin, n : float, int
         The grid.
+    model : str
+        The discrete model the bound was computed with.
     """
 
     ratio: float
@@ -112,6 +116,7 @@ class AdmittanceDesign:
     feasible: bool
     wmin: float
     n: int
+    model: str = "eq2"
 
 
 def mc_requirements(G, w, sample_time: float, ratio: float) -> np.ndarray:
@@ -132,7 +137,7 @@ def mc_requirements(G, w, sample_time: float, ratio: float) -> np.ndarray:
 
 def design_admittance(
     device: Device, controller: PDController, ratio: float, wmin: float = 1.0, n: int = 10_000,
-    element: int = 0, sign: float = +1.0,
+    element: int = 0, sign: float = +1.0, model: str = "eq2",
 ) -> AdmittanceDesign:
     """Smallest ``m_c`` (with ``b_c = ratio m_c``) meeting eq. (21) at every grid frequency.
 
@@ -150,21 +155,23 @@ def design_admittance(
     n : int
         Grid points.
     element, sign : int, float
-        The reading of eq. (27) for ``F_meas`` (see :func:`hapticlib.device.measured_force_row`).
+        The reading of eq. (27) for ``F_meas`` (see :func:`hapticlib.model.device.measured_force_row`).
+    model : {"eq2", "sampled"}
+        The discrete model of the device (:mod:`hapticlib.model.discretize`).
     """
     ratio = _checks.number("ratio", ratio, "1/s", positive=True)
     w = frequency_grid(device.sample_time, wmin, n)
-    req = mc_requirements(display_G(device, controller, w, element, sign), w, device.sample_time, ratio)
+    req = mc_requirements(display_G(device, controller, w, element, sign, model), w, device.sample_time, ratio)
     i = int(np.argmax(req))
     mc = float(req[i])
     feasible = math.isfinite(mc)
     return AdmittanceDesign(ratio=ratio, mc_min=mc, bc_min=ratio * mc, w_bind=float(w[i]),
-                            feasible=feasible, wmin=float(wmin), n=int(n))
+                            feasible=feasible, wmin=float(wmin), n=int(n), model=model)
 
 
 def admittance_boundary(
     device: Device, controller: PDController, b_c, wmin: float = 1.0, n: int = 2000,
-    element: int = 0, sign: float = +1.0,
+    element: int = 0, sign: float = +1.0, model: str = "eq2",
 ) -> np.ndarray:
     """The feasible region of ``(m_c, b_c)``: for each ``b_c`` the smallest ``m_c`` (kg).
 
@@ -174,7 +181,7 @@ def admittance_boundary(
     """
     b = np.atleast_1d(np.asarray(b_c, dtype=float))
     w = frequency_grid(device.sample_time, wmin, n)
-    L = admittance_bound(display_G(device, controller, w, element, sign))
+    L = admittance_bound(display_G(device, controller, w, element, sign, model))
     T = device.sample_time
     pmax = largest_gain(L, 1.0 / b[:, None], T / 2.0, half_cot(w, T)).min(axis=-1)
     with np.errstate(divide="ignore"):
@@ -196,3 +203,33 @@ def admittance_zwidth(G, ZcA):
     Z_min = g22 / (G[..., 0, 0] * g22 - G[..., 0, 1] * G[..., 1, 0])
     Z_max = 1.0 / G[..., 0, 0]
     return Z_min, Z_max
+
+
+def display_poles(device: Device, controller: PDController, model: str = "eq2") -> np.ndarray:
+    """The poles of the admittance display ``G(z)`` of eq. (14) (Llewellyn's precondition).
+
+    ``G`` closes the PD loop of eq. (30) around the actuator column: its poles are those of the
+    device two-port (:func:`~hapticlib.model.discretize.twoport_poles`) and the roots of
+    ``1 + K_d(z) Y22(z)``, the eigenvalues of the closed loop of
+    :func:`~hapticlib.model.discretize.actuator_state_space` with ``K_d``
+    (``e_k = e_{k-1} + T u_k``, ``F_d = k_p e_k + k_d u_k``, ``u = v_d``).
+    """
+    _checks.instance("controller", controller, PDController)
+    Phi, Gam, C, D = actuator_state_space(device, model)  # F_d -> -v_d
+    T = device.sample_time
+    kp, kd = controller.k_p, controller.k_d
+    # K: state e (the integral of u), F = kp e_{k-1} + (kp T + kd) u, with u = v_d = -y
+    # algebraic loop: F = kp e - (kp T + kd)(C x + D F)  =>  F (1 + g D) = kp e - g C x
+    g = kp * T + kd
+    den = 1.0 + g * D
+    m = Phi.shape[0]
+    A = np.zeros((m + 1, m + 1))
+    Fx = -g * C / den  # F per plant state
+    Fe = kp / den  # F per integrator state
+    A[:m, :m] = Phi + np.outer(Gam, Fx)
+    A[:m, m] = Gam * Fe
+    y_x = C + D * Fx  # y = C x + D F
+    y_e = D * Fe
+    A[m, :m] = -T * y_x  # e' = e + T u, u = -y
+    A[m, m] = 1.0 - T * y_e
+    return np.concatenate([np.linalg.eigvals(A), twoport_poles(device, model)])

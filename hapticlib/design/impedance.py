@@ -22,7 +22,7 @@ import numpy as np
 
 from .. import _checks
 from ..model.device import Device
-from ..model.discretize import discrete_admittance, frequency_grid
+from ..model.discretize import discrete_twoport, frequency_grid
 from ..model.twoport import p22_bound
 from .couplings import half_cot, largest_gain
 
@@ -89,6 +89,8 @@ class ImpedanceDesign:
         Whether any ``k_c >= 0`` meets the bound with this ``b_c``.
     wmin, n : float, int
         The grid: ``n`` log-spaced points from ``wmin`` up to Nyquist.
+    model : str
+        The discrete model the bound was computed with.
     """
 
     b_c: float
@@ -97,9 +99,10 @@ class ImpedanceDesign:
     feasible: bool
     wmin: float
     n: int
+    model: str = "eq2"
 
 
-def design_impedance(device: Device, b_c: float, wmin: float = 1.0, n: int = 10_000) -> ImpedanceDesign:
+def design_impedance(device: Device, b_c: float, wmin: float = 1.0, n: int = 10_000, model: str = "eq2") -> ImpedanceDesign:
     """Largest ``k_c`` for which eq. (9) holds at every frequency of the grid.
 
     Parameters
@@ -111,25 +114,28 @@ def design_impedance(device: Device, b_c: float, wmin: float = 1.0, n: int = 10_
         Lowest grid frequency in rad/s (default 1 rad/s); the grid runs up to Nyquist.
     n : int
         Grid points.
+    model : {"eq2", "sampled"}
+        The discrete model of the device (:mod:`hapticlib.model.discretize`).
     """
     b_c = _checks.number("b_c", b_c, "N·s/m", nonnegative=True)
     w = frequency_grid(device.sample_time, wmin, n)
-    lim = kc_limits(discrete_admittance(device, w), w, device.sample_time, b_c)
+    lim = kc_limits(discrete_twoport(device, w, measured_force=False, model=model)[0], w, device.sample_time, b_c)
     i = int(np.argmin(lim))
     kc = float(lim[i])
     feasible = kc >= 0
     return ImpedanceDesign(b_c=b_c, kc_max=max(kc, 0.0) if feasible else 0.0, w_bind=float(w[i]),
-                           feasible=bool(feasible), wmin=float(wmin), n=int(n))
+                           feasible=bool(feasible), wmin=float(wmin), n=int(n), model=model)
 
 
-def impedance_boundary(device: Device, b_c, wmin: float = 1.0, n: int = 2000) -> np.ndarray:
+def impedance_boundary(device: Device, b_c, wmin: float = 1.0, n: int = 2000, model: str = "eq2") -> np.ndarray:
     """The feasible region of ``(k_c, b_c)``: for each ``b_c`` the largest ``k_c`` (N/m).
 
     The region is ``{(k_c, b_c): 0 <= k_c <= boundary(b_c)}``; ``nan`` where no ``k_c`` works.
     """
     b = np.atleast_1d(np.asarray(b_c, dtype=float))
     w = frequency_grid(device.sample_time, wmin, n)
-    kc = kc_limits(discrete_admittance(device, w), w, device.sample_time, b).min(axis=-1)
+    Y = discrete_twoport(device, w, measured_force=False, model=model)[0]
+    kc = kc_limits(Y, w, device.sample_time, b).min(axis=-1)
     return np.where(kc >= 0, kc, np.nan)
 
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.device import Device
-from ..model.discretize import discrete_admittance, frequency_grid
+from ..model.discretize import discrete_twoport, frequency_grid
 from ..model.twoport import llewellyn
 from .admittance import admittance_interface, admittance_zwidth, display_G
 from .couplings import MassDamperCoupling, PDController, SpringDamperCoupling
@@ -56,10 +56,11 @@ class ImpedanceReport:
     n: int
 
 
-def impedance_report(device: Device, coupling: SpringDamperCoupling, wmin: float = 1.0, n: int = 10_000) -> ImpedanceReport:
+def impedance_report(device: Device, coupling: SpringDamperCoupling, wmin: float = 1.0, n: int = 10_000,
+                     model: str = "eq2") -> ImpedanceReport:
     """Llewellyn verdict of eq. (7) on the grid and the Z-width figures (eqs. 11, 12)."""
     w = frequency_grid(device.sample_time, wmin, n)
-    Y = discrete_admittance(device, w)
+    Y = discrete_twoport(device, w, measured_force=False, model=model)[0]
     Zc = coupling.impedance(w, device.sample_time)
     res = llewellyn(impedance_interface(Y, Zc))
     slack = kc_limits(Y, w, device.sample_time, coupling.b_c) - coupling.k_c
@@ -86,11 +87,12 @@ class AdmittanceReport:
 
 
 def admittance_report(
-    device: Device, controller: PDController, coupling: MassDamperCoupling, wmin: float = 1.0, n: int = 10_000
+    device: Device, controller: PDController, coupling: MassDamperCoupling, wmin: float = 1.0, n: int = 10_000,
+    model: str = "eq2",
 ) -> AdmittanceReport:
     """Llewellyn verdict of eq. (19) on the grid and the Z-width figures (eqs. 23, 24)."""
     w = frequency_grid(device.sample_time, wmin, n)
-    G = display_G(device, controller, w)
+    G = display_G(device, controller, w, model=model)
     ZcA = coupling.impedance(w, device.sample_time)
     res = llewellyn(admittance_interface(G, ZcA))
     return AdmittanceReport(

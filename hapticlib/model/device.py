@@ -57,6 +57,7 @@ __all__ = [
     "natural_frequencies",
     "static_compliance",
     "state_matrix",
+    "input_matrix",
     "damped_modes",
 ]
 
@@ -284,6 +285,16 @@ def state_matrix(device: Device) -> np.ndarray:
     return np.block(
         [[np.zeros((n, n)), np.eye(n)], [-Minv @ stiffness_matrix(device), -Minv @ damping_matrix(device)]]
     )
+
+
+def input_matrix(device: Device) -> np.ndarray:
+    """Input matrix of eq. (25) for the inputs ``(F_h, F_d)``, shape ``(2n, 2)``: ``F_h`` on
+    the handle, ``-F_d`` on the actuator mass (states ``(x, dx/dt)``)."""
+    n = device.n
+    B = np.zeros((2 * n, 2))
+    B[n, 0] = 1.0 / device.masses[0]
+    B[2 * n - 1, 1] = -1.0 / device.masses[-1]
+    return B
 
 
 def damped_modes(device: Device):

@@ -24,6 +24,26 @@ through a zero-order hold) is divided by ``s``, mapped by Tustin, and multiplied
 backward difference ``(z - 1)/(T z)``. That is an approximation of the zero-order hold (a
 half-sample lag ``(z + 1)/(2 z)`` for a pure gain). The same rule is applied to the measured
 force ``F_meas`` (eq. 27), which the admittance display needs.
+
+**Two discrete models** (``model=`` wherever a discrete response is computed):
+
+* ``"eq2"`` -- the paper's eq. (2), as above (the default of the reproduction chapters);
+* ``"sampled"`` -- the sampled-data loop as a controller sees it:
+
+  - the actuator column (``F_d``, held by the zero-order hold) is the **exact** step-invariant
+    (ZOH) equivalent of the continuous chain, ``C (zI - e^{AT})^{-1} \\int_0^T e^{At} dt\\, B``,
+    for the sampled handle velocity ``v_h``, the sampled actuator position ``x_d`` and the
+    load cell;
+  - the human column (``F_h``, a continuous force) is mapped by Tustin's rule, as in eq. (2);
+  - the device velocity is the one the controller computes, **in both columns**: the first
+    difference of the sampled actuator position, ``v_d = (1 - z^{-1})/T \\, x_d(z)``;
+  - ``F_meas`` is the load-cell force, sampled: exact ZOH in the actuator column, Tustin in
+    the human column.
+
+  So ``Y11`` is eq. (2)'s, ``Y21 = -(1 - z^{-1})/T\\, x_d/F_h`` (Tustin), ``Y12 = v_h/F_d`` and
+  ``Y22 = -(1 - z^{-1})/T\\, x_d/F_d`` (exact ZOH). The two models differ in the phase of
+  ``Y21`` and ``Y22`` by about ``ωT/2``: the half-sample lag of a first difference against a
+  velocity, and the exact hold against the approximate one.
 """
 
 from __future__ import annotations
@@ -45,8 +65,14 @@ __all__ = [
     "discrete_admittance",
     "discrete_measured_force",
     "backward_difference",
+    "MODELS",
+    "actuator_state_space",
+    "twoport_poles",
     "MAX_WORK",
 ]
+
+#: The discrete models of the device (see the module docstring).
+MODELS = ("eq2", "sampled")
 
 #: Largest frequency points x masses a response may take (about 16 bytes a complex number, a
 #: few arrays of that size at once): beyond it a call is refused with the knobs to turn.
@@ -250,8 +276,9 @@ def continuous_measured_force(device: Device, s, element: int = 0, sign: float =
     return _force_of_positions(device, chain_positions(device, s), s, element, sign)
 
 
-def discrete_twoport(device: Device, w, *, measured_force: bool = True, element: int = 0, sign: float = +1.0):
-    """The discrete admittance of eq. (2) and the measured force, from one chain solve.
+def discrete_twoport(device: Device, w, *, measured_force: bool = True, element: int = 0, sign: float = +1.0,
+                     model: str = "eq2"):
+    """The discrete two-port admittance of the device and its measured force, eq. (2).
 
     Parameters
     ----------
@@ -263,16 +290,20 @@ def discrete_twoport(device: Device, w, *, measured_force: bool = True, element:
         Also return the response of ``F_meas`` (needs at least two masses).
     element, sign : int, float
         The reading of eq. (27), see :func:`hapticlib.model.device.measured_force_row`.
+    model : {"eq2", "sampled"}
+        The paper's eq. (2), or the exact sampled-data model (see the module docstring).
 
     Returns
     -------
     Y : ndarray, complex, shape ``(nw, 2, 2)``
         ``Y[:, 0, 0]`` is ``Y11 = v_h / F_h``, ``Y[:, 1, 1]`` is ``Y22 = -v_d / F_d``.
     Fm : ndarray, complex, shape ``(nw, 2)``, or None
-        ``F_meas`` per ``F_h`` and per ``F_d``, by the same rule as eq. (2): the ``F_h``
+        ``F_meas`` per ``F_h`` and per ``F_d``. With eq. (2), by the same rule: the ``F_h``
         column by Tustin, the ``F_d`` column divided by ``s``, Tustin-mapped and multiplied
-        by ``(z - 1)/(T z)``.
+        by ``(z - 1)/(T z)``; with the sampled model, Tustin and exact ZOH.
     """
+    _checks.instance("device", device, Device)
+    model = _checks.choice("model", model, MODELS)
     T = device.sample_time
     w = _checks.frequencies("w", w, T)
     _check_work(device, w.size)
@@ -283,7 +314,80 @@ def discrete_twoport(device: Device, w, *, measured_force: bool = True, element:
     for k in range(0, w.size, _BLOCK):  # blocks of frequencies stay in the cache
         _twoport_block(device, w[k:k + _BLOCK], Y[k:k + _BLOCK], None if Fm is None else Fm[k:k + _BLOCK],
                        int(element), float(sign))
+    if model == "sampled":
+        _sampled_columns(device, w, Y, Fm, int(element), float(sign))
     return Y, Fm
+
+
+def _sampled_columns(device: Device, w, Y, Fm, e: int, sign: float) -> None:
+    """Overwrite eq. (2)'s ``Y21``, ``Y12``, ``Y22`` and ``F_meas/F_d`` with the sampled model's."""
+    T = device.sample_time
+    bd = backward_difference(w, T)
+    x_h = -Y[:, 1, 0] / (1j * (2.0 / T) * np.tan(0.5 * w * T))  # Tustin x_d/F_h (eq. 2 has Y21 = -s x_d/F_h)
+    Y[:, 1, 0] = -bd * x_h  # first difference of the sampled position
+    cx, cv = measured_force_row(device, e, sign) if Fm is not None else (None, None)
+    G = zoh_response(device, w, output_rows(device, cx, cv))
+    Y[:, 0, 1] = G[0]  # v_h per F_d, exact ZOH
+    Y[:, 1, 1] = -bd * G[1]  # -v_d per F_d with v_d the first difference of the sampled x_d
+    if Fm is not None:
+        Fm[:, 1] = G[2]
+
+
+def output_rows(device: Device, cx=None, cv=None) -> np.ndarray:
+    """Output rows over the states ``(x, dx/dt)``: ``v_h``, ``x_d`` and, given the load-cell row
+    ``(cx, cv)`` of :func:`~hapticlib.model.device.measured_force_row`, ``F_meas``."""
+    n = device.n
+    rows = [np.zeros(2 * n), np.zeros(2 * n)]
+    rows[0][n] = 1.0
+    rows[1][n - 1] = 1.0
+    if cx is not None:
+        rows.append(np.concatenate([cx, cv]))
+    return np.array(rows)
+
+
+def zoh_response(device: Device, w, C, column: int = 1) -> np.ndarray:
+    """Exact zero-order-hold responses ``C (zI - Φ)^{-1} Γ`` of the chain at ``z = e^{jwT}``.
+
+    ``Φ = e^{AT}``, ``Γ = \\int_0^T e^{At} dt\\, b`` for the input ``column`` of
+    :func:`~hapticlib.model.device.input_matrix` (1: ``F_d``, the held actuator force; 0:
+    ``F_h``). Evaluated through the eigenvalues ``μ_k`` of ``A``: with ``A = V diag(μ) V^{-1}``,
+    the response is ``Σ_k (C V)_k (V^{-1} b)_k φ_k / (z - e^{μ_k T})`` with
+    ``φ_k = (e^{μ_k T} - 1)/μ_k`` and ``z - e^{μ_k T} = (z - 1) - expm1(μ_k T)``, which keeps its
+    digits at low frequency. Where ``A`` is defective or nearly so (no ground damper: a double
+    rigid-body pole), ``(zI - Φ)^{-1} Γ`` is solved directly instead. Returns ``(nout, nw)``.
+    """
+    from ..model.device import input_matrix, state_matrix
+
+    T = device.sample_time
+    w = _checks.frequencies("w", w, T)
+    C = _checks.array("C", C, dtype=float)
+    A = state_matrix(device)
+    b = input_matrix(device)[:, column]
+    m = A.shape[0]
+    mu, V = np.linalg.eig(A)
+    cond = np.linalg.cond(V)
+    theta = w * T
+    zm1 = 2j * np.sin(0.5 * theta) * np.exp(0.5j * theta)  # z - 1, without cancellation
+    if np.isfinite(cond) and cond < 1e8:
+        Vi_b = np.linalg.solve(V, b.astype(complex))
+        muT = mu * T
+        em1 = np.expm1(muT)
+        small = np.abs(muT) < 1e-12
+        phi = np.where(small, T, em1 / np.where(small, 1.0, mu))
+        R = (C @ V) * (Vi_b * phi)[None, :]  # (nout, m)
+        den = zm1[None, :] - em1[:, None]  # (m, nw)
+        return R @ (1.0 / den)
+    from .expm import expm
+
+    big = np.zeros((m + 1, m + 1))
+    big[:m, :m] = A * T
+    big[:m, m] = b * T
+    E = expm(big)
+    Phi, Gam = E[:m, :m], E[:m, m]
+    z = zm1 + 1.0
+    M = z[:, None, None] * np.eye(m) - Phi
+    X = np.linalg.solve(M, np.broadcast_to(Gam.astype(complex), (w.size, m))[..., None])[..., 0]
+    return (X @ C.T).T
 
 
 #: Frequencies per block: small blocks stay in the cache and reuse memory.
@@ -329,3 +433,71 @@ def discrete_measured_force(device: Device, w, element: int = 0, sign: float = +
     :func:`hapticlib.model.device.measured_force_row`.
     """
     return discrete_twoport(device, w, element=element, sign=sign)[1]
+
+
+def _translation_index(mu: np.ndarray) -> int:
+    """Index of the chain's rigid-body position eigenvalue (the one closest to 0)."""
+    return int(np.argmin(np.abs(mu)))
+
+
+def actuator_state_space(device: Device, model: str = "eq2"):
+    """A discrete realization ``(Φ, Γ, C, D)`` of ``Y22(z) = -v_d / F_d`` of a model (SISO).
+
+    ``"eq2"``: Tustin's map of the actuator position ``x_d/F_d`` (``Φ = (2/T - A)^{-1}(2/T + A)``,
+    ``Γ = (2/T - A)^{-1} b``, ``C = c (Φ + I)``, ``D = c Γ``), then ``-(z - 1)/(T z)``;
+    ``"sampled"``: the exact ZOH ``Φ = e^{AT}``, ``Γ = \\int_0^T e^{At} dt\\, b``, then the first
+    difference. The first difference adds one state (the last sample of ``x_d``). Used for the
+    poles of the two-port and of the closed position loop (Llewellyn's precondition).
+    """
+    from .device import input_matrix, state_matrix
+    from .expm import expm
+
+    _checks.instance("device", device, Device)
+    model = _checks.choice("model", model, MODELS)
+    T = device.sample_time
+    A = state_matrix(device)
+    b = input_matrix(device)[:, 1]
+    m = A.shape[0]
+    c = np.zeros(m)
+    c[device.n - 1] = 1.0  # x_d
+    if model == "eq2":
+        Minv = np.linalg.inv((2.0 / T) * np.eye(m) - A)
+        Phi = Minv @ ((2.0 / T) * np.eye(m) + A)
+        Gam = Minv @ b
+        C = c @ (Phi + np.eye(m))
+        D = float(c @ Gam)
+    else:
+        big = np.zeros((m + 1, m + 1))
+        big[:m, :m] = A * T
+        big[:m, m] = b * T
+        E = expm(big)
+        Phi, Gam = E[:m, :m], E[:m, m]
+        C, D = c.copy(), 0.0
+    # y = -(x_d - x_d,prev)/T: the state gains the last sample of x_d
+    Phi2 = np.zeros((m + 1, m + 1))
+    Phi2[:m, :m] = Phi
+    Phi2[m, :m] = C
+    Gam2 = np.concatenate([Gam, [D]])
+    C2 = -np.concatenate([C, [-1.0]]) / T
+    D2 = -D / T
+    return Phi2, Gam2, C2, D2
+
+
+def twoport_poles(device: Device, model: str = "eq2") -> np.ndarray:
+    """The poles of the device's discrete two-port ``Y(z)`` under a model (Llewellyn's precondition).
+
+    Eq. (2) maps the chain's eigenvalues ``μ`` by Tustin's rule, ``(1 + μT/2)/(1 - μT/2)``; the
+    sampled model by the exact ``e^{μT}``. The rigid-body position mode (``μ = 0``) is no pole:
+    the velocity outputs do not see it, and the actuator column's first (or backward)
+    difference cancels it; the difference adds a pole at ``z = 0``. Llewellyn's criteria hold
+    only if no pole lies outside the unit circle (simple poles on it allowed).
+    """
+    from .device import state_matrix
+
+    _checks.instance("device", device, Device)
+    model = _checks.choice("model", model, MODELS)
+    T = device.sample_time
+    mu = np.linalg.eigvals(state_matrix(device))
+    mu = np.delete(mu, _translation_index(mu))
+    z = (1 + mu * T / 2) / (1 - mu * T / 2) if model == "eq2" else np.exp(mu * T)
+    return np.concatenate([z, [0.0]])

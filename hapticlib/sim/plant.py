@@ -10,10 +10,10 @@ the handle; the hand's mass ``m_H`` moves with the handle).
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import expm
 
 from .. import _checks
 from ..model.device import Device, damping_matrix, mass_matrix, stiffness_matrix
+from ..model.expm import expm
 from .human import Grasp
 
 __all__ = ["continuous_plant", "discrete_plant", "discrete_plants", "mechanical_energy"]
