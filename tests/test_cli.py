@@ -33,6 +33,8 @@ VERBS = {
     "zwidth impedance": ["zwidth", "impedance", HBFD, "--kc", "50e3", "--bc", "100"],
     "design admittance": ["design", "admittance", HBFD, "--kp", "50e3", "--kd", "100", "--ratio", "50"],
     "zwidth admittance": ["zwidth", "admittance", HBFD, "--kp", "50e3", "--kd", "100", "--mc", "8", "--bc", "400"],
+    "verify impedance": ["verify", "impedance", HBFD, "--kc", "50e3", "--bc", "100"],
+    "verify admittance": ["verify", "admittance", HBFD, "--kp", "50e3", "--kd", "100", "--mc", "31", "--bc", "1550"],
 }
 # Numeric options of each verb, and whether 0 is a valid value for it.
 OPTIONS = {
@@ -40,8 +42,12 @@ OPTIONS = {
     "zwidth impedance": {"--kc": True, "--bc": True, "--wmin": False},
     "design admittance": {"--kp": True, "--kd": True, "--ratio": False, "--wmin": False},
     "zwidth admittance": {"--kp": True, "--kd": True, "--mc": False, "--bc": False, "--wmin": False},
+    "verify impedance": {"--kc": True, "--bc": True},
+    "verify admittance": {"--kp": True, "--kd": True, "--mc": False, "--bc": False},
 }
 REQUIRED = {verb: [o for o in opts if o != "--wmin"] for verb, opts in OPTIONS.items()}
+#: The verbs that evaluate the bounds on a frequency grid (--wmin, --n, --model).
+GRID_VERBS = [v for v in VERBS if not v.startswith("verify")]
 
 
 def with_option(verb, option, value):
@@ -242,13 +248,13 @@ def test_negative_value_in_separate_argument(capsys, verb):
     assert_usage_error(*call(capsys, argv), option)
 
 
-@pytest.mark.parametrize("verb", VERBS)
+@pytest.mark.parametrize("verb", GRID_VERBS)
 @pytest.mark.parametrize("value", ["1", "0", "-3", "1.5", "1e4", "abc", "nan", "inf", ""])
 def test_bad_grid_size(capsys, verb, value):
     assert_usage_error(*call(capsys, with_option(verb, "--n", value)), "--n")
 
 
-@pytest.mark.parametrize("verb", VERBS)
+@pytest.mark.parametrize("verb", GRID_VERBS)
 @pytest.mark.parametrize("wmin", [repr(NYQUIST), "3141.6", "3200", "1e6"])
 def test_wmin_at_or_above_nyquist(capsys, verb, wmin):
     assert float(wmin) >= NYQUIST
@@ -390,3 +396,63 @@ def test_extreme_values_never_traceback(capsys, argv):
         json.loads(out)  # strict JSON: inf and nan are written as null
     else:
         assert_usage_error(status, out, err)
+
+
+# --- the exact sampled loop: verify, and the check of every printed design ---------------------
+
+
+def test_verify_json(cli_json):
+    for verb in ("verify impedance", "verify admittance"):
+        got = cli_json[verb]
+        assert {"stable", "worst_radius", "worst_grasp", "environment"} <= got.keys()
+        assert isinstance(got["stable"], bool) and got["stable"] == (got["worst_radius"] < 1)
+        assert set(got["worst_grasp"]) == {"mass", "damping", "stiffness"}
+        assert got["environment"] in ("pinned", "wall", "free_penalty", "free_constraint")
+    assert cli_json["verify impedance"]["stable"] is True       # 50 kN/m, b_c = 100, no delay
+    assert cli_json["verify admittance"]["stable"] is False     # (31 kg, 1550): a stiff passive grasp breaks it
+
+
+def test_every_design_and_zwidth_reports_its_verification_and_precondition(cli_json):
+    for verb in ("design impedance", "zwidth impedance", "design admittance", "zwidth admittance"):
+        got = cli_json[verb]
+        assert isinstance(got["verified"], bool) and isinstance(got["worst_radius"], float)
+        assert got["verified"] == (got["worst_radius"] < 1)
+        assert got["precondition"] is True and got["max_pole"] <= 1 + 1e-9
+        assert got["model"] == "eq2"
+    assert cli_json["design impedance"]["verified"] is True
+    assert cli_json["design admittance"]["verified"] is False  # eq. (21)'s design, see the chapter
+
+
+def test_an_unverified_design_gets_one_warning_line(capsys):
+    status, out, err = call(capsys, ["design", "impedance", HBFD, "--bc", "1400"])
+    assert status == 0 and err == ""
+    warnings = [line for line in out.splitlines() if line.startswith("WARNING")]
+    assert len(warnings) == 1 and "UNSTABLE in the exact sampled loop" in warnings[0]
+    status, out, _ = call(capsys, ["design", "impedance", HBFD, "--bc", "100"])
+    assert status == 0 and "WARNING" not in out
+
+
+def test_delay_and_model_options(capsys):
+    status, out, _ = call(capsys, ["verify", "impedance", HBFD, "--kc", "50e3", "--bc", "100", "--delay", "--json"])
+    assert status == 0 and json.loads(out)["delay"] is True
+    status, out, _ = call(capsys, ["design", "impedance", HBFD, "--bc", "100", "--model", "sampled", "--json"])
+    got = json.loads(out)
+    assert status == 0 and got["model"] == "sampled" and got["verified"] is True
+    assert got["kc_max"] < 0.5 * cli_design_eq2(capsys)
+
+
+def cli_design_eq2(capsys):
+    return json.loads(call(capsys, ["design", "impedance", HBFD, "--bc", "100", "--json"])[1])["kc_max"]
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["design", "impedance", HBFD, "--bc", "100", "--model", "exact"], "--model"),
+    (["zwidth", "impedance", HBFD, "--kc", "50e3", "--bc", "100", "--model", ""], "--model"),
+    (["verify", "impedance", HBFD, "--kc", "nan", "--bc", "100"], "--kc"),
+    (["verify", "admittance", HBFD, "--kp", "50e3", "--kd", "-1", "--mc", "8", "--bc", "400"], "--kd"),
+    (["verify", "admittance", HBFD, "--kp", "50e3", "--kd", "100", "--mc", "8"], "--bc"),
+    (["verify", "impedance", HBFD, "--kc", "0", "--bc", "0"], "zero"),
+    (["verify", "impedance", HBFD, "--kc", "1e3", "--bc", "1", "--wmin", "1"], "--wmin"),
+])
+def test_bad_verify_and_model_options(capsys, argv, needle):
+    assert_usage_error(*call(capsys, argv), needle)

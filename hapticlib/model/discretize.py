@@ -313,18 +313,16 @@ def discrete_twoport(device: Device, w, *, measured_force: bool = True, element:
     Fm = np.empty((w.size, 2), dtype=complex) if measured_force else None
     for k in range(0, w.size, _BLOCK):  # blocks of frequencies stay in the cache
         _twoport_block(device, w[k:k + _BLOCK], Y[k:k + _BLOCK], None if Fm is None else Fm[k:k + _BLOCK],
-                       int(element), float(sign))
+                       int(element), float(sign), model == "sampled")
     if model == "sampled":
         _sampled_columns(device, w, Y, Fm, int(element), float(sign))
     return Y, Fm
 
 
 def _sampled_columns(device: Device, w, Y, Fm, e: int, sign: float) -> None:
-    """Overwrite eq. (2)'s ``Y21``, ``Y12``, ``Y22`` and ``F_meas/F_d`` with the sampled model's."""
+    """Overwrite eq. (2)'s ``Y12``, ``Y22`` and ``F_meas/F_d`` with the sampled model's (exact ZOH)."""
     T = device.sample_time
     bd = backward_difference(w, T)
-    x_h = -Y[:, 1, 0] / (1j * (2.0 / T) * np.tan(0.5 * w * T))  # Tustin x_d/F_h (eq. 2 has Y21 = -s x_d/F_h)
-    Y[:, 1, 0] = -bd * x_h  # first difference of the sampled position
     cx, cv = measured_force_row(device, e, sign) if Fm is not None else (None, None)
     G = zoh_response(device, w, output_rows(device, cx, cv))
     Y[:, 0, 1] = G[0]  # v_h per F_d, exact ZOH
@@ -394,8 +392,9 @@ def zoh_response(device: Device, w, C, column: int = 1) -> np.ndarray:
 _BLOCK = 1024
 
 
-def _twoport_block(device: Device, w, Y, Fm, e: int, sign: float) -> None:
-    """Eq. (2) (and the measured force) on one block of frequencies, into ``Y`` and ``Fm``."""
+def _twoport_block(device: Device, w, Y, Fm, e: int, sign: float, measured_velocity: bool = False) -> None:
+    """Eq. (2) (and the measured force) on one block of frequencies, into ``Y`` and ``Fm``; with
+    ``measured_velocity``, ``Y21`` of the sampled model (the first difference of ``x_d``)."""
     T = device.sample_time
     half = 0.5 * w * T
     s = 1j * (2.0 / T) * np.tan(half)  # Tustin's s on the unit circle
@@ -404,7 +403,7 @@ def _twoport_block(device: Device, w, Y, Fm, e: int, sign: float) -> None:
     bd.imag = np.sin(2.0 * half) / T
     x, y = _columns(device, s, imaginary=True)  # positions per F_h and per F_d, (n, nw)
     np.multiply(s, x[0], out=Y[:, 0, 0])  # Tustin of Y(s), human column
-    np.multiply(-s, x[-1], out=Y[:, 1, 0])
+    np.multiply(-bd if measured_velocity else -s, x[-1], out=Y[:, 1, 0])
     np.multiply(y[0], bd, out=Y[:, 0, 1])  # Tustin of Y(s)/s, times (z-1)/(Tz)
     np.multiply(-y[-1], bd, out=Y[:, 1, 1])
     if Fm is None:

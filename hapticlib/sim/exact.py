@@ -67,6 +67,7 @@ from .. import _checks, paper
 from ..design import couplings as cp
 from ..design.couplings import MassDamperCoupling, PDController, SpringDamperCoupling
 from ..model.device import Device
+from ..model.expm import _balance
 from .human import Grasp
 from .plant import discrete_plants
 
@@ -264,7 +265,9 @@ def loop_radius(A: np.ndarray, t: np.ndarray | None = None):
     environment is free. Where ``A t = t`` (to 1e-10), the translation is removed exactly: the
     eigenvalues are those of the map on the orthogonal complement of ``t``. Then eigenvalues
     within :data:`STRUCTURAL_TOL` of 1 (conserved combinations of redundant integrating states,
-    computed to rounding by a balanced eigensolver) are set apart; everything else counts.
+    computed to rounding by a balanced eigensolver) are set apart, provided they are simple
+    (as many independent eigenvectors, from the null space of ``A - I``; else the loop drifts
+    and the radius is ``inf``); everything else counts.
     Returns ``(radius, structural)``: the largest ``|z|`` of the rest and the number of modes set
     apart.
     """
@@ -274,19 +277,32 @@ def loop_radius(A: np.ndarray, t: np.ndarray | None = None):
     nb, m, _ = A.shape
     count = np.zeros(nb, dtype=int)
     lam = np.linalg.eigvals(A)  # LAPACK's geev balances the matrix first
+    mats = A
     if t is not None:
         t = _checks.array("t", t, dtype=float, shape=(m,))
         fixed = np.abs(A @ t - t).max(axis=-1) <= 1e-10 * np.abs(t).max()
         if np.any(fixed):
             Q, _ = np.linalg.qr(np.column_stack([t, np.eye(m)[:, : m - 1]]))  # Q[:, 0] is t / |t|
-            rest = np.linalg.eigvals((Q.T @ A[fixed] @ Q)[:, 1:, 1:])
+            R = (Q.T @ A[fixed] @ Q)[:, 1:, 1:]
+            rest = np.linalg.eigvals(R)
             lam = lam.astype(complex)
             lam[fixed] = np.concatenate([rest, np.zeros((rest.shape[0], 1))], axis=1)  # 0: a placeholder
             count[fixed] += 1
+            mats = np.array(A)
+            mats[fixed] = np.pad(R, ((0, 0), (0, 1), (0, 1)))  # the reduced map (a zero row and column pad it)
     structural = np.abs(lam - 1.0) < STRUCTURAL_TOL
+    near = np.flatnonzero(structural.any(axis=-1))
+    simple = np.ones(nb, dtype=bool)
+    if near.size:  # a mode at 1 must be simple: as many eigenvectors as eigenvalues (else a drift)
+        M = mats[near]
+        d = _balance(M)
+        Mb = M * d[:, None, :] / d[:, :, None] - np.eye(M.shape[-1])
+        sv = np.linalg.svd(Mb, compute_uv=False)
+        nullity = (sv <= STRUCTURAL_TOL * np.maximum(sv[:, :1], 1.0)).sum(axis=-1)
+        simple[near] = nullity >= structural[near].sum(axis=-1)
     count += structural.sum(axis=-1)
     mod = np.where(structural, 0.0, np.abs(lam))
-    radius = mod.max(axis=-1)
+    radius = np.where(simple, mod.max(axis=-1), np.inf)
     return (float(radius[0]), int(count[0])) if single else (radius, count)
 
 
