@@ -4,6 +4,7 @@ chapters:
   - file: book/model
   - file: book/impedance
   - file: book/admittance
+  - file: book/exact
   - file: book/experiments
   - file: book/fidelity
   - file: book/environment

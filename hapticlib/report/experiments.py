@@ -399,10 +399,18 @@ def exp_exploration():
     return out
 
 
+def exp_exact():
+    """The exact sampled loop's maps and the verified designs (:mod:`hapticlib.report.exact_analysis`)."""
+    from .exact_analysis import exp_exact as run
+
+    return run()
+
+
 EXPERIMENTS = {
     "impedance": exp_impedance,
     "admittance": exp_admittance,
     "maps": exp_maps,
     "causes": exp_causes,
     "exploration": exp_exploration,
+    "exact": exp_exact,
 }

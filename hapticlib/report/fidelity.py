@@ -203,6 +203,29 @@ def rows(data_dir) -> list:
     R.append(Row("impedance display lower |Z_min| in 1-100 rad/s", "1 to 100 rad/s", f"1 to {w_cross:.0f} rad/s",
                  paper.LOW_ZMIN_BAND.describe_tolerance(), paper.LOW_ZMIN_BAND.status(w_cross),
                  "above, the device's anti-resonance lifts its Z_min", "derived", "admittance"))
+    # ---- the exact sampled loop (chapter "Beyond eq. (2)")
+    from ..sim.exact import verify
+
+    ds = design_impedance(nominal, paper.BC1.value, model="sampled")
+    R.append(Row("experimental k_c2 = 50 kN/m against eq. (9) with the sampled model (b4 = 5)", "50 kN/m",
+                 f"{ds.kc_max / 1e3:.1f} kN/m", paper.KC_HINDSIGHT.describe_tolerance(),
+                 _status(paper.KC_HINDSIGHT.tolerance.accepts(ds.kc_max, paper.KC2.value)),
+                 "exact hold and first-difference velocity, the nominal damping, nothing tuned; eq. (2) needs "
+                 "b4 = 1.2 N*s/m for the same number", "derived", "exact"))
+    v110 = verify(nominal, "impedance", Zc1, delay=True)
+    v110_nd = verify(nominal, "impedance", Zc1)
+    R.append(Row("k_c1 = 110 kN/m oscillated on the device", "oscillated",
+                 f"exact loop: {'stable' if v110_nd.stable else 'unstable'} without the delay, "
+                 f"{'stable' if v110.stable else 'unstable'} with it (radius {v110.worst_radius:.4f})", "qualitative",
+                 _status(v110_nd.stable and not v110.stable), "the one-sample implementation delay, not eq. (2), "
+                 "makes it oscillate", "derived", "exact"))
+    v31 = verify(nominal, "admittance", A1, controller=pd)
+    R.append(Row("(31 kg, 1550) stable for any passive human (eq. 21)", "guaranteed",
+                 f"exact loop: {'stable' if v31.stable else 'unstable'} (radius {v31.worst_radius:.4f}) against a "
+                 f"passive grasp k_H = {v31.worst_grasp.stiffness:.3g} N/m", "qualitative", _status(v31.stable),
+                 "eq. (2) misses the half-sample lag of the measured velocity; the sampled model asks for "
+                 f"{design_admittance(nominal, pd, ratio, wmin=3.0, model='sampled').mc_min:.1f} kg", "derived",
+                 "exact"))
     R.append(Row("experimental (m_c2, b_c2), smallest stable, worst case", "8 kg, 400 N*s/m",
                  f"{mc_p:.1f} / {mc_c:.1f} kg (penalty / constraint)", paper.MC2.describe_tolerance(),
                  _status(paper.MC2.accepts(mc_p) and paper.MC2.accepts(mc_c)),

@@ -1,4 +1,12 @@
-"""Figures shared by the chapters (drawings and the paper's line styles)."""
+"""Figures of the book: one style for every chapter, the paper's line styles, drawings.
+
+:func:`book_style` sets the style every chapter uses: PNG at 150 dpi, figures at most about
+7 inches wide (two panels a row at most), fonts of 9 pt and up (so that at the book's text
+width they read at 9 pt or more), a light grid, legends outside the data
+(:func:`legend_below`). Colour tells the display apart (:data:`DISPLAY_COLOR`), line style the
+bound (:data:`BOUND_STYLE`: solid for the upper, dashed for the lower) or the model
+(:data:`MODEL_STYLE`).
+"""
 
 from __future__ import annotations
 
@@ -6,7 +14,51 @@ import numpy as np
 
 from ..model.device import Device
 
-__all__ = ["draw_chain", "PAPER_STYLE"]
+__all__ = ["draw_chain", "PAPER_STYLE", "BOOK_RC", "book_style", "legend_below", "DISPLAY_COLOR", "BOUND_STYLE",
+           "MODEL_STYLE", "WIDTH"]
+
+#: Figure width in inches for a full-width figure (two panels at most).
+WIDTH = 7.0
+
+BOOK_RC = {
+    "figure.dpi": 150,
+    "savefig.dpi": 150,
+    "figure.figsize": (WIDTH, 3.6),
+    "font.size": 9.5,
+    "axes.titlesize": 10,
+    "axes.labelsize": 9.5,
+    "xtick.labelsize": 9,
+    "ytick.labelsize": 9,
+    "legend.fontsize": 9,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "figure.constrained_layout.use": True,
+}
+
+#: One colour per display, the same in every chapter.
+DISPLAY_COLOR = {"impedance": "C0", "admittance": "C3"}
+#: Line style per bound of the impedance range.
+BOUND_STYLE = {"max": "-", "min": "--"}
+#: Line style per discrete model of the device.
+MODEL_STYLE = {"eq2": dict(color="C0", ls="-"), "sampled": dict(color="C1", ls="--")}
+
+
+def book_style() -> None:
+    """Set the book's figure style (matplotlib rcParams)."""
+    import matplotlib
+
+    matplotlib.rcParams.update(BOOK_RC)
+
+
+def legend_below(ax_or_fig, ncol: int = 2, **kw):
+    """A legend under the axes (or figure), outside the data."""
+    import matplotlib.figure
+
+    if isinstance(ax_or_fig, matplotlib.figure.Figure):
+        return ax_or_fig.legend(loc="outside lower center", ncol=ncol, frameon=False, **kw)
+    return ax_or_fig.legend(loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=ncol, frameon=False, **kw)
 
 # Line styles the paper names for Fig. 5–7: a shaded solid bound, the theoretical coupling
 # dashed and the experimental coupling solid.

@@ -80,6 +80,8 @@ __all__ = [
     "DEFAULT_FAMILY",
     "Verification",
     "verify",
+    "worst_radii",
+    "critical_stiffness",
     "pinned_loop_radius",
     "free_motion_loop_radius",
 ]
@@ -382,6 +384,30 @@ def _cases(family: Family):
             yield env, float("nan")
 
 
+def worst_radii(device: Device, display: str, couplings, *, controller: PDController | None = None,
+                delay: bool = False, family: Family = DEFAULT_FAMILY) -> np.ndarray:
+    """The worst spectral radius over a family's grid (no refinement) for each of many couplings.
+
+    The grid part of :func:`verify`, for maps of the design plane: the grasps are discretized
+    once and reused for every coupling and environment. Returns ``(len(couplings),)``.
+    """
+    _checks.instance("family", family, Family)
+    grid = np.array(list(itertools.product(family.mass, family.damping, family.stiffness)))
+    mH, bH, kH = grid.T
+    plant = discrete_plants(device, mH, bH, kH, device.sample_time)
+    cases = list(_cases(family))
+    out = np.empty(len(couplings))
+    for i, c in enumerate(couplings):
+        worst = -1.0
+        for env, k_wall in cases:
+            A = loop_matrices(device, display, env, c, controller=controller, mass=mH, damping=bH, stiffness=kH,
+                              delay=delay, k_wall=k_wall if env == "wall" else paper.K_OBJ.value, plant=plant)
+            t = translation(device, display, env, delay) if env.startswith("free") else None
+            worst = max(worst, float(loop_radius(A, t)[0].max()))
+        out[i] = worst
+    return out
+
+
 def verify(device: Device, display: str, coupling, *, controller: PDController | None = None, delay: bool = False,
            family: Family = DEFAULT_FAMILY, refine: int = 40) -> Verification:
     """Search the family of passive terminations for the worst exact sampled loop.
@@ -453,6 +479,30 @@ def verify(device: Device, display: str, coupling, *, controller: PDController |
     grasp = Grasp(float(g[0]), float(g[1]), float(g[2]), "worst found")
     return Verification(stable=bool(radius < 1.0), worst_radius=float(radius), worst_grasp=grasp, environment=env,
                         k_wall=float(k_wall), checked=checked, delay=bool(delay))
+
+
+def critical_stiffness(device: Device, b_c: float = 0.0, delay: bool = False, low: float = 1e-3,
+                       high: float = 1e10) -> float:
+    """The largest stable ``k_c`` against a pinned object, hands off (bisection on the radius).
+
+    The exact-loop counterpart of the closed forms of Gil et al. (2004) and Diolaiti et al.
+    (2006) for a one-mass device; ``nan`` if even ``low`` is unstable, ``high`` if nothing in
+    range is.
+    """
+    def r(k):
+        return pinned_loop_radius(device, k, b_c, delay)
+
+    if r(low) >= 1:
+        return float("nan")
+    if r(high) < 1:
+        return float(high)
+    lo, hi = low, high
+    for _ in range(100):
+        mid = np.sqrt(lo * hi)
+        lo, hi = (mid, hi) if r(mid) < 1 else (lo, mid)
+        if hi / lo < 1 + 1e-12:
+            break
+    return float(np.sqrt(lo * hi))
 
 
 def pinned_loop_radius(device: Device, k_c: float, b_c: float, delay: bool = False) -> float:
