@@ -45,7 +45,7 @@ SLOT = Scene(objects=(HalfPlane((R, 0), (-1, 0)), HalfPlane((-R, 0), (1, 0))), r
 
 
 def setup(duration, **kw):
-    base = dict(device=hbfd(1.2), display="impedance", environment="admittance", scene=SLOT, grasp=GRASPS["loose"],
+    base = dict(device=hbfd(1.2), display="impedance", environment="constraint", scene=SLOT, grasp=GRASPS["loose"],
                 intent=Intent(waypoints=((0, 0, 0), (0.2, 0.002, 0), (0.5, 0.002, 0))), duration=duration, substeps=4)
     base.update(kw)
     return Setup(**base)
@@ -85,7 +85,7 @@ def targets():
 
 
 def batches():
-    s = Setup(device=hbfd(1.2), display="impedance", environment="impedance",
+    s = Setup(device=hbfd(1.2), display="impedance", environment="penalty",
               scene=Scene(objects=(HalfPlane((R, 0), (-1, 0)), HalfPlane((-R, 0), (1, 0))), radius=R),
               grasp=GRASPS["rigid"], intent=Intent(waypoints=((0, 0, 0), (0.2, 0.01, 0)), release_time=0.5),
               duration=1.0, delay=True, coulomb=1.0)
@@ -100,7 +100,7 @@ def batches():
     def run_new(gains, nb):
         S = kernel.State(z=np.zeros((2, 2 * n, nb)), xenc_prev=np.zeros((2, nb)), xe=np.zeros((2, nb)),
                          ve=np.zeros((2, nb)), cst=np.zeros((2, nb)), ex=np.zeros((2, nb)),
-                         fc_prev=np.zeros((2, nb)), vcom_prev=np.zeros((2, nb)))
+                         fc_prev=np.zeros((2, nb)), vcom_prev=np.zeros((2, nb)), alive=np.ones(nb))
         log = np.zeros((N, 16, nb))
         kernel.run(0, N, P, S, gains, log, threads)
         return log.transpose(2, 0, 1)
@@ -109,12 +109,14 @@ def batches():
         gains = np.c_[np.linspace(10e3, 300e3, nb), np.full(nb, 100.0)]
         z0 = np.zeros((nb, 2, 2 * n))
         new = run_new(gains, nb)
-        same &= bool(np.array_equal(new, run_old(P, gains, nb, N, z0)))
-        same &= bool(np.array_equal(new, simulate(s, gains, progress=False).log))
+        res = simulate(s, gains, progress=False)
+        kept = ~res.diverged  # the new loop cuts a diverged trial's actuator off (kernel.DIVERGED); the old one did not
+        same &= bool(np.array_equal(new[kept], run_old(P, gains, nb, N, z0)[kept]))
+        same &= bool(np.array_equal(new, res.log))
         t_new = best(lambda: run_new(gains, nb))
         t_old = best(lambda: run_old(P, gains, nb, N, z0))
         print(f"{nb:7d} {nb * N / t_new:28.3g} {nb * N / t_old:25.3g} {t_old / t_new:6.2f}")
-    print(f"the two loops give the same log, bit for bit: {'yes' if same else 'NO'}")
+    print(f"the two loops give the same log, bit for bit (trials that did not diverge): {'yes' if same else 'NO'}")
     return same
 
 

@@ -100,6 +100,23 @@ def text(name: str, value, what: str = "a string") -> str:
     return value
 
 
+#: Longest name (of a device, a scenario) accepted, characters.
+MAX_LABEL = 200
+
+
+def label(name: str, value) -> str:
+    """A printable name: a string of at most :data:`MAX_LABEL` characters with no control
+    characters (an escape sequence in a name would reach the terminal when it is printed)."""
+    text(name, value)
+    bad = [c for c in value if not c.isprintable()]
+    if bad:
+        raise ValueError(f"{name} must be printable text, got {_show(value)} (it holds the control character "
+                         f"{bad[0]!r})")
+    if len(value) > MAX_LABEL:
+        raise ValueError(f"{name} must be at most {MAX_LABEL} characters, got {len(value)}")
+    return value
+
+
 def did_you_mean(value, options) -> str:
     close = difflib.get_close_matches(str(value), [str(o) for o in options], n=1)
     return f" (did you mean {close[0]!r}?)" if close else ""

@@ -28,6 +28,7 @@ import json
 import math
 import os
 import sys
+import warnings
 from pathlib import Path
 
 from . import __version__
@@ -37,6 +38,7 @@ from . import __version__
 
 EXIT_USAGE = 2
 EXIT_DIFFERS = 1
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports Ctrl-C
 DEFAULT_DATA = "data"
 MAX_GRID = 1_000_000  # grid points
 
@@ -174,9 +176,10 @@ def build_parser() -> argparse.ArgumentParser:
                            "set-point waypoints [t (s), x (m), y (m)], scene; see data/scenarios/ and "
                            "hapticlib.scenario). Writes the log as CSV, one row a sample: t_s, then per channel "
                            "and axis positions in m, velocities in m/s, forces in N (the column names carry the "
-                           "units). Prints the stability verdict: the peak-to-peak oscillation of the handle "
-                           "over the last verdict window, in mm, against 20 encoder counts, and its growth since "
-                           "the window after the event.")
+                           "units). Prints the stability verdict, from the growth rate (1/s) of the handle's "
+                           "oscillation after the event (growing or sustained: unstable; decaying or at the "
+                           "quantization level: stable), and the paper's tuning criterion, oscillation-free: the "
+                           "peak-to-peak oscillation over the last verdict window, in mm, within 20 encoder counts.")
     sim.add_argument("scenario", metavar="SCENARIO.toml", help="scenario file (see data/scenarios/)")
     sim.add_argument("--out", metavar="LOG.csv", required=True,
                      help="CSV log to write (replaced atomically: a failing run leaves an existing file as it was)")
@@ -204,6 +207,8 @@ def build_parser() -> argparse.ArgumentParser:
 def _simulate(args) -> tuple[dict, str]:
     from .io.scenario import load_scenario, write_log_csv
 
+    from .io.logs import check_writable
+
     scenario = load_scenario(args.scenario)
     out = args.out
     if out == "" or os.path.isdir(out):
@@ -211,26 +216,34 @@ def _simulate(args) -> tuple[dict, str]:
     parent = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(parent):
         raise UsageError(f"--out {out!r}: no such directory {parent!r}")
-    if os.path.exists(out) and os.path.samefile(out, args.scenario):
-        raise UsageError(f"--out {out!r} is the scenario file itself")
+    for what, read in (("the scenario file", args.scenario), ("the scenario's device file", scenario.device_file)):
+        if read and os.path.exists(out) and os.path.exists(read) and os.path.samefile(out, read):
+            raise UsageError(f"--out {out!r} is {what}, which this run reads; choose another file")
+    try:
+        check_writable(out, "log")  # a FIFO, a device, an unwritable folder: refused before the run
+    except ValueError as exc:
+        raise UsageError(f"--out {out!r}: {exc}") from None
     s = scenario.setup
     result, v = scenario.run(progress=None)
     write_log_csv(result, out)
     names = ("k_c", "b_c") if s.display == "impedance" else ("m_c", "b_c")
     units = ("N/m", "N*s/m") if s.display == "impedance" else ("kg", "N*s/m")
     samples = result.log.shape[1]
-    info = {"scenario": scenario.name, "stable": v.stable, "amplitude": v.amplitude, "threshold": v.threshold,
-            "growth": v.growth, "samples": samples, "out": out, "display": s.display, "environment": s.environment,
+    info = {"scenario": scenario.name, "stable": v.stable, "growth_rate": v.growth_rate, "reason": v.reason,
+            "oscillation_free": v.oscillation_free, "amplitude": v.amplitude, "threshold": v.threshold,
+            "samples": samples, "out": out, "display": s.display, "environment": s.environment,
             **dict(zip(names, scenario.gains)), "duration": s.duration, "after": scenario.verdict_after,
             "window": scenario.verdict_window}
     gains = ", ".join(f"{n} = {g:g} {u}" for n, g, u in zip(names, scenario.gains, units))
-    growth = f"x{v.growth:.3g}" if math.isfinite(v.growth) else "unbounded"
+    rate = f"{v.growth_rate:+.3g} 1/s" if math.isfinite(v.growth_rate) else ("unbounded" if v.growth_rate > 0 else "n/a")
     text = (f"{scenario.name}\n"
             f"{s.display} display, {s.environment} environment, {gains}, delay {'on' if s.delay else 'off'}: "
             f"{samples} samples ({s.duration:g} s) written to {out}\n"
-            f"{'stable' if v.stable else 'UNSTABLE'}: oscillation {v.amplitude * 1e3:.4g} mm peak-to-peak over the last "
-            f"{scenario.verdict_window:g} s, threshold {v.threshold * 1e3:.4g} mm; growth {growth} since the window "
-            f"after {scenario.verdict_after:g} s")
+            f"{'stable' if v.stable else 'UNSTABLE'} ({v.reason}): growth rate of the oscillation after "
+            f"{scenario.verdict_after:g} s {rate}\n"
+            f"{'oscillation-free' if v.oscillation_free else 'NOT oscillation-free'} (the paper's tuning criterion): "
+            f"{v.amplitude * 1e3:.4g} mm peak-to-peak over the last {scenario.verdict_window:g} s, threshold "
+            f"{v.threshold * 1e3:.4g} mm")
     return info, text
 
 
@@ -268,6 +281,11 @@ def _verified(v, what="this coupling") -> tuple[dict, str]:
                  f"{v.environment}{wall}); see 'python -m hapticlib verify'")
 
 
+def _uncertain(u: float) -> str:
+    """The design's rounding uncertainty, when it reaches the printed digits."""
+    return f" (known to +-{u:.2%} only: the bound cancels at low frequency on this grid)" if u > 1e-6 else ""
+
+
 def _precondition(poles) -> tuple[dict, str]:
     import numpy as np
 
@@ -294,10 +312,11 @@ def _run(args) -> tuple[dict, str]:
     grid = f"grid {args.n} points from {args.wmin:g} rad/s to Nyquist, model {args.model}"
     if args.verb == "design" and args.display == "impedance":
         r = design_impedance(device, args.bc, args.wmin, args.n, model=args.model)
-        out = {"kc_max": r.kc_max, "bc": r.b_c, "feasible": r.feasible, "w_bind": r.w_bind, **common}
+        out = {"kc_max": r.kc_max, "bc": r.b_c, "feasible": r.feasible, "w_bind": r.w_bind,
+               "uncertainty": r.uncertainty, **common}
         text = (f"{device.name}: impedance display, b_c = {r.b_c:g} N*s/m\n"
                 f"largest k_c meeting eq. (9): {r.kc_max:.6g} N/m ({r.kc_max / 1e3:.4g} kN/m)"
-                + ("" if r.feasible else " -- no k_c works with this b_c") + "\n"
+                + ("" if r.feasible else " -- no k_c works with this b_c") + _uncertain(r.uncertainty) + "\n"
                 f"the bound binds at {r.w_bind:.4g} rad/s ({grid})")
         pre, warn_p = _precondition(twoport_poles(device, args.model))
         checked, warn = ({"verified": None, "worst_radius": None}, "")
@@ -307,11 +326,11 @@ def _run(args) -> tuple[dict, str]:
         pd = PDController(args.kp, args.kd)
         r = design_admittance(device, pd, args.ratio, args.wmin, args.n, model=args.model)
         out = {"mc_min": r.mc_min, "bc_min": r.bc_min, "ratio": r.ratio, "kp": args.kp, "kd": args.kd,
-               "feasible": r.feasible, "w_bind": r.w_bind, **common}
+               "feasible": r.feasible, "w_bind": r.w_bind, "uncertainty": r.uncertainty, **common}
         text = (f"{device.name}: admittance display, k_p = {args.kp:g} N/m, k_d = {args.kd:g} N*s/m, "
                 f"b_c/m_c = {r.ratio:g} 1/s\n"
                 f"smallest coupling meeting eq. (21): m_c = {r.mc_min:.5g} kg, b_c = {r.bc_min:.5g} N*s/m"
-                + ("" if r.feasible else " -- no finite coupling works") + "\n"
+                + ("" if r.feasible else " -- no finite coupling works") + _uncertain(r.uncertainty) + "\n"
                 f"the bound binds at {r.w_bind:.4g} rad/s ({grid})")
         pre, warn_p = _precondition(display_poles(device, pd, args.model))
         checked, warn = ({"verified": None, "worst_radius": None}, "")
@@ -373,14 +392,31 @@ def _verify(args, device) -> tuple[dict, str]:
 
 
 def main(argv=None) -> int:
+    from .io.logs import Terminated, terminating_signals
+
     parser = build_parser()
     status = 0
+    args = None
     try:
-        args = parser.parse_args(argv)
-        if args.verb == "experiments":
-            out, text, status = _experiments(args)
-        else:
-            out, text = _run(args)
+        with terminating_signals(), warnings.catch_warnings():
+            warnings.simplefilter("error", RuntimeWarning)  # an overflow or a NaN is an error, never a warning
+            args = parser.parse_args(argv)
+            if args.verb == "experiments":
+                out, text, status = _experiments(args)
+            else:
+                out, text = _run(args)
+    except KeyboardInterrupt:
+        print("error: interrupted (nothing was written, or the previous file was kept)", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Terminated as exc:
+        print(f"error: terminated by signal {exc.signum} (nothing was written, or the previous file was kept)",
+              file=sys.stderr)
+        return 128 + exc.signum
+    except RuntimeWarning as exc:
+        given = _numeric_options(args)
+        print(f"error: the computation overflowed or lost its numbers ({exc}){given}: use values that double "
+              "precision can carry through the loop", file=sys.stderr)
+        return EXIT_USAGE
     except (ValueError, TypeError, OSError, ArithmeticError) as exc:
         message = " ".join(str(exc).split())
         print(f"error: {message}", file=sys.stderr)
@@ -390,6 +426,15 @@ def main(argv=None) -> int:
     else:
         print(text, file=sys.stderr if status else sys.stdout)
     return status
+
+
+def _numeric_options(args) -> str:
+    """`` with --kc 1e+308 ...``: the numeric options given, for an overflow's message."""
+    if args is None:
+        return ""
+    given = [f"--{k} {v:g}" for k, v in sorted(vars(args).items())
+             if isinstance(v, float) and k not in ("wmin",) and v is not None]
+    return (" with " + " ".join(given)) if given else ""
 
 
 def _finite(v) -> bool:

@@ -15,7 +15,7 @@ from hapticlib.sim.plant import discrete_plant
 
 def reference_run(setup, k_c, b_c):
     """Log ``(n_steps, 2, 3)``: true actuator position, F_d and O_e position per axis."""
-    assert setup.display == "impedance" and setup.environment == "admittance" and not setup.delay
+    assert setup.display == "impedance" and setup.environment == "constraint" and not setup.delay
     assert setup.coulomb == 0 and setup.force_noise == 0 and setup.intent.release_time is None
     dev = setup.device
     T, n = dev.sample_time, dev.n

@@ -72,7 +72,7 @@ def test_small_devices(masses, stiffness, damping):
 
 @pytest.mark.parametrize(
     "device",
-    [hbfd(), hbfd(ground_damping=1.2), Device([0.1], [], [], 0.0, 1e-4, 'odd "name"\\\n\t')],
+    [hbfd(), hbfd(ground_damping=1.2), Device([0.1], [], [], 0.0, 1e-4, 'odd "name" \\ with a backslash')],
     ids=["hbfd", "hbfd-b4-1.2", "1-mass-odd-name"],
 )
 def test_round_trip(device):

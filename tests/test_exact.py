@@ -220,7 +220,7 @@ def test_the_simulator_meets_the_exact_loop_at_its_boundary(display, env):
         trials = [1.05 * x0, 0.95 * x0]
     slot = Scene(objects=(HalfPlane((R, 0), (-1, 0)), HalfPlane((-R, 0), (1, 0))), radius=R)
     scene = slot if env in ("wall", "pinned") else Scene(radius=R)
-    environment = "impedance" if env in ("wall", "free_penalty") else "admittance"
+    environment = "penalty" if env in ("wall", "free_penalty") else "constraint"
     push = Grasp(0.0, 0.0, 3000.0) if display == "impedance" else g
     release = 0.05 if display == "impedance" else None
     s = Setup(device=d, display=display, environment=environment, scene=scene, grasp=push, after_release=g,

@@ -91,10 +91,9 @@ def slot():
     return Scene(objects=(HalfPlane((R, 0.0), (-1.0, 0.0)), HalfPlane((-R, 0.0), (1.0, 0.0))), radius=R)
 
 
-@pytest.mark.parametrize("env", ["impedance", "admittance"])
+@pytest.mark.parametrize("env", ["penalty", "constraint"])
 def test_release_scenarios_are_the_simulator_worst_case(env):
-    name = {"impedance": "penalty", "admittance": "constraint"}[env]
-    s = load_scenario(SCENARIO_DIR / f"impedance_{name}_release.toml")
+    s = load_scenario(SCENARIO_DIR / f"impedance_{env}_release.toml")
     intent = Intent(waypoints=((0, 0, 0), (0.2, 0.04, 0), (0.5, 0.04, 0)), release_time=0.5)
     assert s.setup == Setup(device=hbfd(1.2), display="impedance", environment=env, scene=slot(),
                             grasp=GRASPS["loose"], intent=intent, duration=3.0, delay=True, coulomb=1.0, seed=1)
@@ -102,10 +101,9 @@ def test_release_scenarios_are_the_simulator_worst_case(env):
     assert (s.verdict_after, s.verdict_window) == (0.5, 0.5)
 
 
-@pytest.mark.parametrize("env", ["impedance", "admittance"])
+@pytest.mark.parametrize("env", ["penalty", "constraint"])
 def test_free_motion_scenarios(runs, env):
-    name = {"impedance": "penalty", "admittance": "constraint"}[env]
-    s, result, _ = runs[f"admittance_{name}_free.toml"]
+    s, result, _ = runs[f"admittance_{env}_free.toml"]
     assert (s.setup.display, s.setup.environment) == ("admittance", env)
     assert s.setup.controller == PDController(50e3, 100.0)
     assert s.gains == (8.0, 400.0)
@@ -141,10 +139,10 @@ def test_cli_log_and_json_agree_with_the_library(capsys, tmp_path, runs, path):
     assert status == 0 and err == ""
     assert out.count("\n") == 1
     got = json.loads(out)
-    assert {"stable", "amplitude", "threshold", "growth", "samples", "out", "scenario"} <= got.keys()
-    assert got["stable"] is verdict.stable
+    assert {"stable", "growth_rate", "oscillation_free", "amplitude", "threshold", "samples", "out", "scenario"} <= got.keys()
+    assert got["stable"] is verdict.stable and got["oscillation_free"] is verdict.oscillation_free
     assert got["amplitude"] == verdict.amplitude and got["threshold"] == verdict.threshold
-    assert got["growth"] == (verdict.growth if math.isfinite(verdict.growth) else None)
+    assert got["growth_rate"] == (verdict.growth_rate if math.isfinite(verdict.growth_rate) else None)
     assert got["samples"] == s.setup.n_steps
     assert got["out"] == str(log) and got["scenario"] == s.name
     header, data = read_csv(log)
@@ -220,7 +218,7 @@ BASE = """\
 name = "test"
 device = "../devices/hbfd.toml"
 display = "impedance"
-environment = "impedance"
+environment = "penalty"
 duration = 1.0
 delay = true
 seed = 1
@@ -343,7 +341,9 @@ BAD = {
     "m_c zero": (admittance("m_c = 8.0", "m_c = 0.0"), {}, ["coupling.m_c", "positive"]),
     "PD gains both zero": (admittance("k_p = 50e3", "k_p = 0.0", "k_d = 100.0", "k_d = 0.0"), {}, ["controller", "k_p", "zero"]),
     "unknown display": (sub('display = "impedance"', 'display = "impedence"'), {}, ["display", "did you mean 'impedance'"]),
-    "unknown environment": (sub('environment = "impedance"', 'environment = "penalty"'), {}, ["environment", "'penalty'"]),
+    "unknown environment": (sub('environment = "penalty"', 'environment = "walls"'), {}, ["environment", "'walls'"]),
+    "the paper's environment name": (sub('environment = "penalty"', 'environment = "impedance"'), {},
+                                     ["environment", "'impedance'", "called 'penalty'"]),
     "unknown object type": (sub('type = "disk"', 'type = "circle"'), {}, ["scene.objects[1].type", "'circle'"]),
     "object without a type": (sub('type = "disk"\n', ""), {}, ["scene.objects[1].type", "missing"]),
     "object without its normal": (sub("normal = [-1.0, 0.0]\n", ""), {}, ["scene.objects[0].normal", "missing"]),
@@ -361,7 +361,7 @@ BAD = {
     "negative duration": (sub("duration = 1.0", "duration = -1.0"), {}, ["duration", "positive"]),
     "zero duration": (sub("duration = 1.0", "duration = 0"), {}, ["duration", "positive"]),
     "duration too long": (sub("duration = 1.0", "duration = 1e4"), {}, ["duration", f"{MAX_SAMPLES} samples"]),
-    "verdict window too long": (sub("window = 0.3", "window = 0.5"), {}, ["verdict.window", "does not fit", "duration"]),
+    "verdict window too long": (sub("window = 0.3", "window = 0.8"), {}, ["verdict.window", "does not fit", "duration"]),
     "verdict after the end": (sub("after = 0.3", "after = 0.9"), {}, ["verdict.after", "does not fit"]),
     "verdict in the smoothing at the end": (sub("after = 0.3", "after = 0.96", "window = 0.3", "window = 0.02"), {},
                                             ["verdict.window", "does not fit"]),
@@ -457,7 +457,7 @@ def test_bad_options(capsys, tmp_path, argv, needles):
 
 def test_parse_scenario_from_a_dict_and_defaults():
     data = {
-        "device": str(HBFD_FILE), "display": "admittance", "environment": "admittance", "duration": 1.5,
+        "device": str(HBFD_FILE), "display": "admittance", "environment": "constraint", "duration": 1.5,
         "delay": False, "seed": 3, "coupling": {"m_c": 8, "b_c": 400}, "controller": {"k_p": 50e3, "k_d": 100},
         "human": {"grasp": {"mass": 1.0, "damping": 10.0, "stiffness": 100.0}, "waypoints": [[0, 0, 0]],
                   "release_time": 0.5, "after_release": "loose"},
@@ -473,7 +473,7 @@ def test_parse_scenario_from_a_dict_and_defaults():
     assert s.setup.device == hbfd().replace(name="HBFD") and s.setup.start == (0.0, 0.0)
     assert (s.setup.coulomb, s.setup.force_noise, s.setup.substeps) == (0.0, 0.0, 4)
     # defaults are the simulator's
-    ref = Setup(device=hbfd(), display="impedance", environment="admittance")
+    ref = Setup(device=hbfd(), display="impedance", environment="constraint")
     assert (s.setup.encoder_resolution, s.setup.force_resolution) == (ref.encoder_resolution, ref.force_resolution)
 
 

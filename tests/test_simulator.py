@@ -57,7 +57,7 @@ def gil_critical_stiffness(m, b):
 
 
 def spring_trials(m, b, K_values, delay, duration=20.0):
-    setup = Setup(device=Device([m], [], [], b, T), display="impedance", environment="admittance",
+    setup = Setup(device=Device([m], [], [], b, T), display="impedance", environment="constraint",
                   scene=slot(offset=1e-4), duration=duration, delay=delay,
                   encoder_resolution=0.0, force_resolution=0.0, substeps=1)
     K = np.asarray(K_values, dtype=float)
@@ -99,7 +99,7 @@ def wall_energy(b, K, B, w, cycles=40):
     A = 1e-3
     wp = np.c_[t, A * np.sin(w * t), np.zeros_like(t)]
     stiff = Grasp(0.0, 2e4, 1e9)
-    setup = Setup(device=Device([1.0], [], [], b, T), display="impedance", environment="admittance",
+    setup = Setup(device=Device([1.0], [], [], b, T), display="impedance", environment="constraint",
                   scene=slot(), grasp=stiff, intent=Intent(waypoints=wp), duration=dur,
                   encoder_resolution=0.0, force_resolution=0.0, substeps=20)
     res = simulate(setup, [K, B], progress=False)
@@ -160,26 +160,35 @@ def _K(d):
 
 
 def test_verdict_separates_a_limit_cycle_from_an_instability():
-    # a quantization limit cycle of 2 encoder counts is stable; a growing 1 mm oscillation is not
-    setup = Setup(device=hbfd(), display="impedance", environment="impedance", duration=2.0)
+    """A quantization limit cycle of 2 encoder counts is stable; a growing oscillation is not; a
+    decaying one is, even while it is large (it is not oscillation-free then); a sustained one
+    of 1 mm is not; a slow motion of the hand is no oscillation."""
+    setup = Setup(device=hbfd(), display="impedance", environment="penalty", duration=2.0)
     t = np.arange(setup.n_steps) * T
-    log = np.zeros((2, t.size, 16))
     q = setup.encoder_resolution
-    log[0, :, 0] = 2 * q * np.sign(np.sin(2 * np.pi * 37 * t)) / 2
-    log[1, :, 0] = 1e-4 * np.exp(t) * np.sin(2 * np.pi * 120 * t)
-    res = Result(setup=setup, gains=np.array([[1.0, 1.0]] * 2), t=t, log=log, final_state=None)
+    signals = [2 * q * np.sign(np.sin(2 * np.pi * 37 * t)) / 2,           # limit cycle, 2 counts
+               1e-4 * np.exp(t) * np.sin(2 * np.pi * 120 * t),            # growing, 1/s
+               5e-3 * np.exp(-1.0 * t) * np.sin(2 * np.pi * 40 * t),      # decaying, -1/s, still 1.4 mm at 2 s
+               5e-4 * np.sin(2 * np.pi * 25 * t),                          # sustained, 1 mm peak to peak
+               0.02 * np.sin(2 * np.pi * 0.4 * t)]                         # the hand's slow motion
+    log = np.zeros((len(signals), t.size, 16))
+    for i, x in enumerate(signals):
+        log[i, :, 0] = x
+    res = Result(setup=setup, gains=np.ones((len(signals), 2)), t=t, log=log, final_state=None)
     v = stability_verdict(res)
-    assert v[0].stable and not v[1].stable
-    assert v[1].growth > 1
+    assert [x.stable for x in v] == [True, False, True, False, True]
+    assert [x.reason for x in v] == ["quantization level", "growing", "decaying", "sustained", "quantization level"]
+    assert v[1].growth_rate == pytest.approx(1.0, rel=0.05) and v[2].growth_rate == pytest.approx(-1.0, rel=0.05)
+    assert v[0].oscillation_free and not v[2].oscillation_free
 
 
-def worst_case_impedance(delay, b4=5.0, env="impedance"):
+def worst_case_impedance(delay, b4=5.0, env="penalty"):
     intent = Intent(waypoints=((0, 0, 0), (0.2, 0.002, 0), (0.5, 0.002, 0)), release_time=0.5)
     return Setup(device=hbfd(b4), display="impedance", environment=env, scene=slot(), grasp=GRASPS["loose"],
                  intent=intent, duration=3.0, delay=delay)
 
 
-@pytest.mark.parametrize("env", ["impedance", "admittance"])
+@pytest.mark.parametrize("env", ["penalty", "constraint"])
 def test_worst_case_impedance_display(env):
     # rigid constraint, operator releases the handle: a soft coupling settles, a stiff one with
     # the implementation delay oscillates
@@ -191,7 +200,7 @@ def test_worst_case_impedance_display(env):
 def test_the_four_architectures_run_and_free_motion_follows_the_hand():
     push = Intent(waypoints=((0, 0, 0), (1.0, 0.01, 0.005)))
     for display, gains, ctrl in (("impedance", [50e3, 100.0], None), ("admittance", [8.0, 400.0], PDController(50e3, 100.0))):
-        for env in ("impedance", "admittance"):
+        for env in ("penalty", "constraint"):
             s = Setup(device=hbfd(), display=display, environment=env, scene=Scene(objects=(Disk((0.1, 0.1), 0.02),), radius=R),
                       grasp=GRASPS["rigid"], intent=push, duration=1.5, controller=ctrl, coulomb=1.0)
             res = simulate(s, gains, progress=False)
@@ -221,14 +230,14 @@ def test_batch_equals_single_runs():
     ],
 )
 def test_bad_setups(kwargs, match):
-    base = dict(device=hbfd(), display="impedance", environment="impedance")
+    base = dict(device=hbfd(), display="impedance", environment="penalty")
     base.update(kwargs)
     with pytest.raises(ValueError, match=match):
         Setup(**base)
 
 
 def test_bad_gains():
-    s = Setup(device=hbfd(), display="impedance", environment="impedance", duration=0.1)
+    s = Setup(device=hbfd(), display="impedance", environment="penalty", duration=0.1)
     with pytest.raises(ValueError, match="shape"):
         simulate(s, np.zeros((2, 3)), progress=False)
     with pytest.raises(ValueError, match="both be zero"):
@@ -243,7 +252,7 @@ def test_kernel_reproduces_the_python_coupling_objects():
     from reference_loop import reference_run
 
     intent = Intent(waypoints=((0, 0, 0), (0.3, 0.003, 0.002), (0.6, 0.003, 0.002)))
-    s = Setup(device=hbfd(), display="impedance", environment="admittance", scene=slot(), grasp=GRASPS["loose"],
+    s = Setup(device=hbfd(), display="impedance", environment="constraint", scene=slot(), grasp=GRASPS["loose"],
               intent=intent, duration=0.6, substeps=2)
     ref = reference_run(s, 50e3, 100.0)
     res = simulate(s, [50e3, 100.0], progress=False)
@@ -255,7 +264,7 @@ def test_kernel_reproduces_the_python_coupling_objects():
 
 
 def test_verdict_needs_room_for_its_windows():
-    s = Setup(device=hbfd(), display="impedance", environment="impedance", duration=1.0)
+    s = Setup(device=hbfd(), display="impedance", environment="penalty", duration=1.0)
     res = simulate(s, [50e3, 100.0], progress=False)
     with pytest.raises(ValueError, match="too short"):
         stability_verdict(res, after=0.96, window=0.02)
@@ -276,7 +285,7 @@ def test_simulator_matches_the_exact_pinned_loop_of_the_hbfd():
 
     bc_crit = boundary(lambda b: pinned_loop_radius(d, 20e3, b), 100.0, 2000.0)           # no delay: large b_c
     kc_crit = boundary(lambda k: pinned_loop_radius(d, k, 100.0, delay=True), 1e3, 1e6)   # delay: k_c at b_c = 100
-    s = Setup(device=d, display="impedance", environment="admittance", scene=slot(offset=1e-4), duration=8.0,
+    s = Setup(device=d, display="impedance", environment="constraint", scene=slot(offset=1e-4), duration=8.0,
               encoder_resolution=0.0, force_resolution=0.0, substeps=1)
     res = simulate(s, [[20e3, 0.97 * bc_crit], [20e3, 1.03 * bc_crit]], progress=False)
     assert growth(res, 0) < 1 < growth(res, 1)
@@ -299,7 +308,7 @@ def test_simulator_matches_the_exact_free_motion_loop_of_the_admittance_display(
             mid = 0.5 * (lo + hi)
             lo, hi = (lo, mid) if free_motion_loop_radius(d, GRASPS["rigid"], pd_loop, mid, 50 * mid, delay) < 1 else (mid, hi)
         m_crit = 0.5 * (lo + hi)
-        s = Setup(device=d, display="admittance", environment="impedance", scene=far, grasp=GRASPS["rigid"],
+        s = Setup(device=d, display="admittance", environment="penalty", scene=far, grasp=GRASPS["rigid"],
                   intent=Intent(waypoints=((0.0, 1e-3, 0.0),)), duration=12.0, controller=pd_loop, delay=delay,
                   encoder_resolution=0.0, force_resolution=0.0, substeps=1)
         res = simulate(s, [[0.95 * m_crit, 50 * 0.95 * m_crit], [1.05 * m_crit, 50 * 1.05 * m_crit]], progress=False)

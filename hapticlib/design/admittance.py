@@ -21,7 +21,8 @@ import numpy as np
 from .. import _checks
 from ..model.device import Device
 from ..model.discretize import actuator_state_space, discrete_twoport, frequency_grid, twoport_poles
-from ..model.twoport import p22_bound
+from ..model.twoport import ENTRY_RTOL, p22_bound, p22_bound_interval
+from ._precision import certify
 from .couplings import PDController, half_cot, largest_gain
 from .impedance import with_p22
 
@@ -71,12 +72,33 @@ def admittance_display(Y, Fm, Kd) -> np.ndarray:
     return G
 
 
-def display_G(device: Device, controller: PDController, w, element=0, sign=+1.0, model: str = "eq2") -> np.ndarray:
+def admittance_display_error(Y, Fm, Kd, rtol: float = ENTRY_RTOL) -> np.ndarray:
+    """Absolute error of each entry of :func:`admittance_display`'s ``G``, ``(nw, 2, 2)``, when
+    ``Y``, ``Fm`` and ``K_d`` are known to relative ``rtol``: ``G11`` and ``G21`` are
+    differences of terms that grow as the frequency falls, and lose what they cancel."""
+    Y = _checks.array("Y", Y, shape=(2, 2), dtype=complex)
+    Fm, Kd = np.asarray(Fm, dtype=complex), np.asarray(Kd, dtype=complex)
+    D = 1.0 + Kd * Y[..., 1, 1]
+    t = Kd * Y[..., 1, 0] / D
+    E = np.empty(Y.shape, dtype=float)
+    E[..., 0, 0] = np.abs(Y[..., 0, 0]) + np.abs(Y[..., 0, 1] * t)
+    E[..., 0, 1] = np.abs(Y[..., 0, 1] * Kd / D)
+    E[..., 1, 0] = np.abs(Fm[..., 0]) + np.abs(Fm[..., 1] * t)
+    E[..., 1, 1] = np.abs(Fm[..., 1] * Kd / D)
+    return 4.0 * rtol * E  # each term carries the error of its two or three factors
+
+
+def display_G(device: Device, controller: PDController, w, element=0, sign=+1.0, model: str = "eq2",
+              with_error: bool = False):
     """``G`` of eq. (14) for a device and a PD loop on the grid ``w``, ``(nw, 2, 2)``; ``model`` is
-    the discrete model of the device (:mod:`hapticlib.model.discretize`)."""
+    the discrete model of the device (:mod:`hapticlib.model.discretize`). With ``with_error``,
+    ``(G, error)`` (:func:`admittance_display_error`)."""
+    _checks.instance("device", device, Device)
     _checks.instance("controller", controller, PDController)
     Y, Fm = discrete_twoport(device, w, element=element, sign=sign, model=model)
-    return admittance_display(Y, Fm, controller.gain(w, device.sample_time))
+    Kd = controller.gain(w, device.sample_time)
+    G = admittance_display(Y, Fm, Kd)
+    return (G, admittance_display_error(Y, Fm, Kd)) if with_error else G
 
 
 def admittance_interface(G, ZcA) -> np.ndarray:
@@ -107,6 +129,9 @@ class AdmittanceDesign:
         The grid.
     model : str
         The discrete model the bound was computed with.
+    uncertainty : float
+        Relative uncertainty of the answer from rounding (the bound cancels at low frequency;
+        see :mod:`hapticlib.design._precision`); designs above 1 % are refused.
     """
 
     ratio: float
@@ -117,6 +142,7 @@ class AdmittanceDesign:
     wmin: float
     n: int
     model: str = "eq2"
+    uncertainty: float = 0.0
 
 
 def mc_requirements(G, w, sample_time: float, ratio: float) -> np.ndarray:
@@ -127,7 +153,10 @@ def mc_requirements(G, w, sample_time: float, ratio: float) -> np.ndarray:
     requirement is ``L (α² + β²)/α`` (0 where the bound is negative, ``inf`` where it is
     infinite).
     """
-    L = admittance_bound(G)
+    return _requirement(admittance_bound(G), w, sample_time, ratio)
+
+
+def _requirement(L, w, sample_time, ratio):
     beta = half_cot(w, sample_time)
     with np.errstate(all="ignore"):  # a tiny ratio overflows alpha**2 to inf: then no finite mass works
         alpha = np.float64(1.0) / ratio + sample_time / 2.0
@@ -160,13 +189,17 @@ def design_admittance(
         The discrete model of the device (:mod:`hapticlib.model.discretize`).
     """
     ratio = _checks.number("ratio", ratio, "1/s", positive=True)
+    _checks.instance("device", device, Device)
     w = frequency_grid(device.sample_time, wmin, n)
-    req = mc_requirements(display_G(device, controller, w, element, sign, model), w, device.sample_time, ratio)
+    G, err = display_G(device, controller, w, element, sign, model, with_error=True)
+    req = mc_requirements(G, w, device.sample_time, ratio)
+    u = certify(w, [_requirement(e, w, device.sample_time, ratio) for e in p22_bound_interval(G, err)], largest=True,
+                wmin=wmin, equation="eq. (21)")
     i = int(np.argmax(req))
     mc = float(req[i])
     feasible = math.isfinite(mc)
     return AdmittanceDesign(ratio=ratio, mc_min=mc, bc_min=ratio * mc, w_bind=float(w[i]),
-                            feasible=feasible, wmin=float(wmin), n=int(n), model=model)
+                            feasible=feasible, wmin=float(wmin), n=int(n), model=model, uncertainty=u)
 
 
 def admittance_boundary(
@@ -180,10 +213,15 @@ def admittance_boundary(
     where no mass works.
     """
     b = np.atleast_1d(np.asarray(b_c, dtype=float))
+    _checks.instance("device", device, Device)
     w = frequency_grid(device.sample_time, wmin, n)
-    L = admittance_bound(display_G(device, controller, w, element, sign, model))
+    G, err = display_G(device, controller, w, element, sign, model, with_error=True)
+    L = admittance_bound(G)
     T = device.sample_time
     pmax = largest_gain(L, 1.0 / b[:, None], T / 2.0, half_cot(w, T)).min(axis=-1)
+    with np.errstate(divide="ignore"):
+        certify(w, [largest_gain(e, 1.0 / b[:, None], T / 2.0, half_cot(w, T)) for e in p22_bound_interval(G, err)],
+                largest=False, wmin=wmin, equation="eq. (21)")
     with np.errstate(divide="ignore"):
         return np.where(pmax > 0, 1.0 / pmax, np.nan)
 

@@ -23,7 +23,8 @@ import numpy as np
 from .. import _checks
 from ..model.device import Device
 from ..model.discretize import discrete_twoport, frequency_grid
-from ..model.twoport import p22_bound
+from ..model.twoport import p22_bound, p22_bound_interval
+from ._precision import certify
 from .couplings import half_cot, largest_gain
 
 __all__ = [
@@ -91,6 +92,9 @@ class ImpedanceDesign:
         The grid: ``n`` log-spaced points from ``wmin`` up to Nyquist.
     model : str
         The discrete model the bound was computed with.
+    uncertainty : float
+        Relative uncertainty of the answer from rounding (the bound cancels at low frequency;
+        see :mod:`hapticlib.design._precision`); designs above 1 % are refused.
     """
 
     b_c: float
@@ -100,6 +104,7 @@ class ImpedanceDesign:
     wmin: float
     n: int
     model: str = "eq2"
+    uncertainty: float = 0.0
 
 
 def design_impedance(device: Device, b_c: float, wmin: float = 1.0, n: int = 10_000, model: str = "eq2") -> ImpedanceDesign:
@@ -118,13 +123,18 @@ def design_impedance(device: Device, b_c: float, wmin: float = 1.0, n: int = 10_
         The discrete model of the device (:mod:`hapticlib.model.discretize`).
     """
     b_c = _checks.number("b_c", b_c, "N·s/m", nonnegative=True)
+    _checks.instance("device", device, Device)
     w = frequency_grid(device.sample_time, wmin, n)
-    lim = kc_limits(discrete_twoport(device, w, measured_force=False, model=model)[0], w, device.sample_time, b_c)
+    Y = discrete_twoport(device, w, measured_force=False, model=model)[0]
+    lim = kc_limits(Y, w, device.sample_time, b_c)
+    T = device.sample_time
+    u = certify(w, [largest_gain(e, b_c, T / 2.0, half_cot(w, T)) for e in p22_bound_interval(Y)], largest=False,
+                wmin=wmin, equation="eq. (9)")
     i = int(np.argmin(lim))
     kc = float(lim[i])
     feasible = kc >= 0
     return ImpedanceDesign(b_c=b_c, kc_max=max(kc, 0.0) if feasible else 0.0, w_bind=float(w[i]),
-                           feasible=bool(feasible), wmin=float(wmin), n=int(n), model=model)
+                           feasible=bool(feasible), wmin=float(wmin), n=int(n), model=model, uncertainty=u)
 
 
 def impedance_boundary(device: Device, b_c, wmin: float = 1.0, n: int = 2000, model: str = "eq2") -> np.ndarray:
@@ -133,9 +143,13 @@ def impedance_boundary(device: Device, b_c, wmin: float = 1.0, n: int = 2000, mo
     The region is ``{(k_c, b_c): 0 <= k_c <= boundary(b_c)}``; ``nan`` where no ``k_c`` works.
     """
     b = np.atleast_1d(np.asarray(b_c, dtype=float))
+    _checks.instance("device", device, Device)
     w = frequency_grid(device.sample_time, wmin, n)
     Y = discrete_twoport(device, w, measured_force=False, model=model)[0]
     kc = kc_limits(Y, w, device.sample_time, b).min(axis=-1)
+    T = device.sample_time
+    certify(w, [largest_gain(e, b[:, None], T / 2.0, half_cot(w, T)) for e in p22_bound_interval(Y)],
+            largest=False, wmin=wmin, equation="eq. (9)")
     return np.where(kc >= 0, kc, np.nan)
 
 

@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import _checks
+
 from ..model.device import Device
 from ..model.discretize import discrete_twoport, frequency_grid
 from ..model.twoport import llewellyn
@@ -59,6 +61,7 @@ class ImpedanceReport:
 def impedance_report(device: Device, coupling: SpringDamperCoupling, wmin: float = 1.0, n: int = 10_000,
                      model: str = "eq2") -> ImpedanceReport:
     """Llewellyn verdict of eq. (7) on the grid and the Z-width figures (eqs. 11, 12)."""
+    _checks.instance("device", device, Device)
     w = frequency_grid(device.sample_time, wmin, n)
     Y = discrete_twoport(device, w, measured_force=False, model=model)[0]
     Zc = coupling.impedance(w, device.sample_time)
@@ -91,6 +94,7 @@ def admittance_report(
     model: str = "eq2",
 ) -> AdmittanceReport:
     """Llewellyn verdict of eq. (19) on the grid and the Z-width figures (eqs. 23, 24)."""
+    _checks.instance("device", device, Device)
     w = frequency_grid(device.sample_time, wmin, n)
     G = display_G(device, controller, w, model=model)
     ZcA = coupling.impedance(w, device.sample_time)

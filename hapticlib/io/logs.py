@@ -74,8 +74,30 @@ def sha256(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
+_TEXT = re.compile(r"^[A-Za-z0-9_.+-]+$")
+
+
+def _cell(v) -> str:
+    if isinstance(v, str):
+        if not _TEXT.match(v):
+            raise ValueError(f"a text cell must be a plain name (letters, digits, _ . + -), got {v!r}")
+        return v
+    return FLOAT_FORMAT % (float(v) + 0.0)  # + 0.0: -0.0 -> 0.0
+
+
 def csv_bytes(columns, rows) -> bytes:
-    """CSV text of a 2-D float array ``rows`` with header ``columns`` (fixed format, ``\\n``)."""
+    """CSV text with header ``columns`` (fixed format, ``\\n``).
+
+    ``rows`` is a 2-D float array, or a list of rows whose cells are numbers or plain names
+    (a category such as ``penalty``: letters, digits, ``_ . + -``), so that a table can say
+    what a row is rather than code it as a number.
+    """
+    if isinstance(rows, (list, tuple)) and any(isinstance(c, str) for r in rows for c in r):
+        bad = [r for r in rows if len(r) != len(columns)]
+        if bad:
+            raise ValueError(f"rows must have {len(columns)} cells each, got {len(bad[0])}")
+        lines = [",".join(columns)] + [",".join(_cell(c) for c in r) for r in rows]
+        return ("\n".join(lines) + "\n").encode("ascii")
     rows = _checks.array("rows", rows, dtype=float, nonempty=False, finite=False)
     if rows.ndim != 2 or rows.shape[1] != len(columns):
         raise ValueError(f"rows must have shape (n, {len(columns)}), got {rows.shape}")
@@ -214,7 +236,7 @@ def write_json(path, obj) -> str:
 
 
 def read_csv(path):
-    """Read a log: ``(columns, array)``."""
+    """Read a numeric log: ``(columns, array)`` (a log with text cells: ``pandas.read_csv``)."""
     path = Path(path)
     with open(path, encoding="ascii") as f:
         header = f.readline().strip().split(",")

@@ -8,7 +8,7 @@ units::
     device = "../devices/hbfd.toml"     # path of a device file, relative to the scenario file
     ground_damping = 1.2                # N·s/m, optional: override the device file's b4
     display = "impedance"               # impedance | admittance
-    environment = "impedance"           # impedance (penalty) | admittance (constraint, god-object)
+    environment = "penalty"             # penalty (the paper's impedance environment) | constraint (god-object)
     duration = 3.0                      # s
     delay = true                        # one-sample implementation delay (section VI)
     coulomb = 1.0                       # N, Coulomb friction at the actuator (optional, default 0)
@@ -78,7 +78,7 @@ Examples
 >>> s = parse_scenario('''
 ... device = "data/devices/hbfd.toml"
 ... display = "impedance"
-... environment = "admittance"
+... environment = "constraint"
 ... duration = 1.0
 ... delay = false
 ... seed = 0
@@ -97,7 +97,6 @@ Examples
 
 from __future__ import annotations
 
-import inspect
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -108,8 +107,8 @@ from .. import _checks
 from ..design.couplings import MassDamperCoupling, PDController, SpringDamperCoupling
 from ..sim.environment import ConvexPolygon, Disk, HalfPlane, Scene, contacts
 from ..sim.human import GRASPS, Grasp, Intent
-from ..sim.simulator import DISPLAYS, ENVIRONMENTS, Result, Setup, simulate
-from ..sim.verdict import Verdict, stability_verdict
+from ..sim.simulator import DISPLAYS, Result, Setup, check_environment, simulate
+from ..sim.verdict import Verdict, stability_verdict, verdict_span
 from .devicefile import load_device
 from .files import read_text_file, toml_mapping
 from .logs import write_csv
@@ -126,7 +125,7 @@ SCHEMA = {
         "device": ("the path of a device file, relative to the scenario file", True),
         "ground_damping": ("N·s/m", False),
         "display": ("impedance | admittance", True),
-        "environment": ("impedance | admittance", True),
+        "environment": ("penalty | constraint", True),
         "duration": ("s", True),
         "delay": ("true or false", True),
         "coulomb": ("N", False),
@@ -265,10 +264,10 @@ def _table(value, label: str, schema: str, prefix: str = "") -> Mapping:
 def _scenario(data, source, base_dir) -> Scenario:
     _table(data, "", "top level")
     stem = os.path.splitext(os.path.basename(source))[0] or "scenario"
-    name = _checks.text("name", data.get("name", stem))
+    name = _checks.label("name", data.get("name", stem))
     device, device_file = _device(data, base_dir)
     display = _checks.choice("display", data["display"], DISPLAYS)
-    _checks.choice("environment", data["environment"], ENVIRONMENTS)
+    check_environment(data["environment"])
     gains = _coupling(display, data["coupling"])
     controller = _controller(display, data.get("controller"))
     human = _table(data["human"], "human", "human", "human.")
@@ -400,19 +399,11 @@ def _verdict(value, intent, setup):
             what = (f"verdict.after = {after:g} s (default: "
                     f"{'human.release_time' if intent.release_time is not None else '0'})")
         window = _checks.number("window", value["window"], "s", positive=True) if "window" in value else 0.5
-    # the sample arithmetic of stability_verdict: two windows, each padded by half its smoothing
-    # length on both sides (the smoothing is the function's default)
-    nwin = max(2, int(round(window / T)))
-    k_after = int(round(after / T))
-    n_steps = setup.n_steps
-    smooth = inspect.signature(stability_verdict).parameters.get("smooth")
-    pad = (max(1, int(round(smooth.default / T))) | 1) // 2 if smooth is not None else 0
-    need = k_after + max(2 * nwin, nwin + 2 * pad)
-    if need > n_steps:
-        why = "" if 2 * nwin >= nwin + 2 * pad else f" (a window plus the verdict's {2 * pad * T:g} s of smoothing)"
-        raise ValueError(f"the verdict does not fit in the run: it compares the first verdict.window = {window:g} s "
-                         f"after {what} with the last one, which needs {need * T:g} s{why}, and duration is "
-                         f"{n_steps * T:g} s")
+    need = verdict_span(T, after=after, window=window)
+    if need > setup.n_steps * T + 1e-12:
+        raise ValueError(f"the verdict does not fit in the run: it judges the oscillation after {what} over windows "
+                         f"of verdict.window = {window:g} s (and the envelope's), which needs {need:g} s with the "
+                         f"verdict's smoothing, and duration is {setup.n_steps * T:g} s")
     return after, window
 
 

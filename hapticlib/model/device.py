@@ -121,7 +121,7 @@ class Device:
                                        nonnegative=True)
         ground_damping = _checks.number("ground_damping", self.ground_damping, "N·s/m", nonnegative=True)
         sample_time = _checks.number("sample_time", self.sample_time, "s", positive=True)
-        name = _checks.text("name", self.name)
+        name = _checks.label("name", self.name)
         _check_scale(masses, stiffness, damping, ground_damping, sample_time)
         object.__setattr__(self, "masses", masses)
         object.__setattr__(self, "stiffness", stiffness)

@@ -57,6 +57,8 @@ __all__ = [
     "llewellyn",
     "is_passive_oneport",
     "p22_bound",
+    "p22_bound_interval",
+    "ENTRY_RTOL",
     "scattering",
     "edwards_sinsky_mu",
 ]
@@ -330,6 +332,68 @@ def p22_bound(P) -> np.ndarray:
         first = np.where(re11 > 0, num / (2 * np.where(re11 > 0, re11, 1.0)), np.where(num > 0, np.inf, 0.0))
     first = np.where(re11 < 0, np.inf, first)
     return first - np.real(A[..., 1, 1])
+
+
+#: Relative accuracy assumed of the real and imaginary parts of a computed two-port's entries
+#: (about 1000 rounding errors): :func:`p22_bound_interval` bounds what it does to the bound
+#: of eqs. (9) and (21).
+ENTRY_RTOL = 1e3 * np.finfo(float).eps
+
+
+def _num(x, y):
+    """``|z| + Re z`` for ``z = x + j y``, without cancellation where ``x < 0``."""
+    r = np.hypot(x, y)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(x >= 0, r + x, np.where(r - x > 0, y * y / np.where(r - x > 0, r - x, 1.0), 0.0))
+
+
+def p22_bound_interval(P, err=None, rtol: float = ENTRY_RTOL):
+    """An interval ``(lo, hi)`` that holds the exact :func:`p22_bound` of a computed two-port.
+
+    The bound is a difference of two terms, ``(|p12 p21| + Re p12 p21)/(2 Re p11)`` and
+    ``Re p22``; at low frequency both can tend to the same value and their difference, which is
+    what eqs. (9) and (21) need, can fall below what double precision resolves. The interval
+    makes that visible: where it is wide the bound is not known (``hi = inf`` where even the
+    sign of ``Re p11`` is not). ``|z| + Re z`` is evaluated as ``(Im z)^2/(|z| - Re z)`` where
+    ``Re z < 0``, so that term itself does not cancel.
+
+    Parameters
+    ----------
+    P : array_like, shape (..., 2, 2)
+    err : array_like, shape (..., 2, 2), optional
+        Absolute error of each entry's real and imaginary part; by default ``rtol |p_ij|``
+        (entries computed to ``rtol`` of their magnitude). A two-port assembled from others
+        with cancellation (the admittance display's ``G``) passes its own.
+    rtol : float
+        Relative accuracy of the entries (and of the products formed here), in ``(0, 1e-3]``.
+
+    Returns
+    -------
+    lo, hi : ndarray of float, shape ``P.shape[:-2]``
+    """
+    A = _as_twoport(P)
+    rtol = _checks.number("rtol", rtol, positive=True)
+    if rtol > 1e-3:
+        raise ValueError(f"rtol must be in (0, 1e-3], got {rtol!r}")
+    E = rtol * np.abs(A) if err is None else _checks.array("err", err, shape=(2, 2), dtype=float)
+    if E.shape != A.shape:
+        raise ValueError(f"err must have the shape of P, {A.shape}, got {E.shape}")
+    a1, b1 = np.real(A[..., 0, 1]), np.imag(A[..., 0, 1])
+    a2, b2 = np.real(A[..., 1, 0]), np.imag(A[..., 1, 0])
+    e1, e2 = E[..., 0, 1], E[..., 1, 0]
+    x, y = a1 * a2 - b1 * b2, a1 * b2 + b1 * a2          # p12 p21
+    ex = e1 * (np.abs(a2) + np.abs(b2)) + e2 * (np.abs(a1) + np.abs(b1)) + rtol * (np.abs(a1 * a2) + np.abs(b1 * b2))
+    ey = e1 * (np.abs(a2) + np.abs(b2)) + e2 * (np.abs(a1) + np.abs(b1)) + rtol * (np.abs(a1 * b2) + np.abs(b1 * a2))
+    # |z| + Re z grows with Re z and with |Im z|
+    num_lo, num_hi = _num(x - ex, np.maximum(np.abs(y) - ey, 0.0)), _num(x + ex, np.abs(y) + ey)
+    re11, re22 = np.real(A[..., 0, 0]), np.real(A[..., 1, 1])
+    d11, d22 = E[..., 0, 0] + rtol * np.abs(re11), E[..., 1, 1] + rtol * np.abs(re22)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        r_hi, r_lo = re11 + d11, re11 - d11
+        first_lo = np.where(r_hi > 0, num_lo / (2 * np.where(r_hi > 0, r_hi, 1.0)), np.where(num_lo > 0, np.inf, 0.0))
+        first_hi = np.where(r_lo > 0, num_hi / (2 * np.where(r_lo > 0, r_lo, 1.0)), np.where(num_hi > 0, np.inf, 0.0))
+    first_lo = np.where(r_hi < 0, np.inf, first_lo)
+    return first_lo - (re22 + d22), first_hi - (re22 - d22)
 
 
 def is_passive_oneport(Z, rtol: float = 1e-12) -> np.ndarray:

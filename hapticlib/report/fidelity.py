@@ -63,7 +63,16 @@ def _status(ok: bool, partly: bool = False) -> str:
 
 def _sweep(data: Path, name: str):
     cols, r = read_csv(data / "experiments" / f"{name}.csv")
-    return r[:, 0], r[:, 2] > 0
+    return r[:, 0], r[:, cols.index("stable")] > 0
+
+
+def _stand_in_boundaries(data: Path) -> dict:
+    """``{(display, environment, grasp): boundary}`` of the stand-in (``convergence`` log)."""
+    import pandas as pd
+
+    c = pd.read_csv(data / "experiments" / "convergence.csv")
+    c = c[(c["b4_Nspm"] == paper.B4_HINDSIGHT.value) & (c["delay"] == 1) & (c["quantization"] == 1)]
+    return {(r.display, r.environment, r.grasp): float(r.boundary) for r in c.itertuples()}
 
 
 def _input(stated: paper.Stated, ours: str, ok: bool, note: str = "input of the model") -> "Row":
@@ -78,7 +87,7 @@ def rows(data_dir) -> list:
     """Compute every row. ``data_dir`` is the book's ``data/`` folder (for the simulated logs)."""
     from ..sim.simulator import simulate
     from ..sim.verdict import stability_verdict
-    from .experiments import KC_SWEEP, admittance_worst_case, largest_stable, smallest_stable
+    from .experiments import admittance_worst_case
 
     data = Path(data_dir)
     nominal = hbfd()
@@ -104,18 +113,17 @@ def rows(data_dir) -> list:
     fi, fa = zwidth_figures(w, Zmin_i, Zmax_i), zwidth_figures(w, Zmin_a, Zmax_a)
     w_cross = float(w[np.argmax(np.abs(Zmin_i) >= np.abs(Zmin_a))])
 
-    kc_p = largest_stable(*_sweep(data, "impedance_sweep_penalty"))
-    kc_c = largest_stable(*_sweep(data, "impedance_sweep_constraint"))
-    mc_p = smallest_stable(*_sweep(data, "admittance_sweep_penalty"))
-    mc_c = smallest_stable(*_sweep(data, "admittance_sweep_constraint"))
+    sb = _stand_in_boundaries(data)
+    kc_p, kc_c = sb[("impedance", "penalty", "rigid")], sb[("impedance", "constraint", "rigid")]
+    mc_p, mc_c = sb[("admittance", "penalty", "rigid")], sb[("admittance", "constraint", "rigid")]
+    mc_loose, mc_stiff = sb[("admittance", "penalty", "loose")], sb[("admittance", "penalty", "stiff")]
     kp_vals, kp_stable = _sweep(data, "impedance_sweep_penalty")
     kc_vals_c, kc_stable_c = _sweep(data, "impedance_sweep_constraint")
     at110 = (bool(kp_stable[np.argmin(abs(kp_vals - paper.KC1.value))]),
              bool(kc_stable_c[np.argmin(abs(kc_vals_c - paper.KC1.value))]))
-    top = float(KC_SWEEP[-1])
 
     def fmt_kc(v):
-        return f"> {top / 1e3:.0f}" if v == top else f"{v / 1e3:.0f}"
+        return f"{v / 1e3:.0f}"
 
     R = []
     # ---- figures
@@ -144,7 +152,7 @@ def rows(data_dir) -> list:
     from ..sim.environment import K_OBJ, M_E
     from ..sim.simulator import Setup
 
-    probe = Setup(device=nominal, display="impedance", environment="impedance")
+    probe = Setup(device=nominal, display="impedance", environment="penalty")
     R.append(_input(paper.ENCODER_RESOLUTION, f"{probe.encoder_resolution * 1e3:g} mm",
                     probe.encoder_resolution == paper.ENCODER_RESOLUTION.value, "input of the simulator"))
     R.append(_input(paper.FORCE_RESOLUTION, f"{probe.force_resolution:g} N",
@@ -172,12 +180,12 @@ def rows(data_dir) -> list:
     R.append(Row("experimental k_c2 (largest stable, worst case)", "50 kN/m",
                  f"{fmt_kc(kc_p)} / {fmt_kc(kc_c)} kN/m (penalty / constraint)", paper.KC2.describe_tolerance(),
                  _status(st_p == st_c == "reproduced", partly="reproduced" in (st_p, st_c)),
-                 "stand-in, hardest push, 'stable and oscillation-free' as the paper tuned; the implementation delay "
-                 "sets the limit", "experiment", "experiments"))
+                 "the stand-in's converged boundary (no friction: the large-push limit), equal to its exact loop's; "
+                 "its one-sample delay, not eq. (2), sets it, and it allows more than the paper found", "experiment",
+                 "experiments"))
     R.append(Row("k_c1 = 110 kN/m oscillates, both environments", "oscillates",
                  f"stable in simulation: {at110[0]} / {at110[1]}", "qualitative", _status(not any(at110)),
-                 "after a hard push; after a soft one the assumed friction absorbs the release", "experiment",
-                 "experiments"))
+                 "above the stand-in's boundary in both environments", "experiment", "experiments"))
     # ---- admittance display
     R.append(Row("smallest (m_c1, b_c1) meeting (21), b_c/m_c = 50", "31 kg, 1550 N*s/m",
                  f"{da.mc_min:.2f} kg, {da.bc_min:.0f} N*s/m", paper.MC1.describe_tolerance(),
@@ -188,7 +196,7 @@ def rows(data_dir) -> list:
                  _status(ok_a1), "Fig. 7", "derived", "admittance"))
     held = [stability_verdict(simulate(admittance_worst_case(env), [paper.MC1.value, paper.BC1_ADMITTANCE.value],
                                        progress=False), after=0.5)[0].stable
-            for env in ("impedance", "admittance")]
+            for env in ("penalty", "constraint")]
     R.append(Row("(31 kg, 1550) implemented: stable in the worst case, both environments", "stable",
                  f"stable in simulation: {held[0]} / {held[1]}", "qualitative", _status(all(held)),
                  "simulated stand-in", "experiment", "experiments"))
@@ -228,8 +236,10 @@ def rows(data_dir) -> list:
                  "exact"))
     R.append(Row("experimental (m_c2, b_c2), smallest stable, worst case", "8 kg, 400 N*s/m",
                  f"{mc_p:.1f} / {mc_c:.1f} kg (penalty / constraint)", paper.MC2.describe_tolerance(),
-                 _status(paper.MC2.accepts(mc_p) and paper.MC2.accepts(mc_c)),
-                 "with the rigid grasp preset; it depends on the grasp model (1.5 kg with the loose one)", "experiment",
+                 _status(paper.MC2.accepts(mc_p) and paper.MC2.accepts(mc_c),
+                         partly=paper.MC2.accepts(mc_p) or paper.MC2.accepts(mc_c)),
+                 f"with the rigid grasp preset, fixed before any run; per grasp from {mc_loose:g} kg (loose) to "
+                 f"{mc_stiff:g} kg (stiff): the number is the grasp's as much as the device's", "experiment",
                  "experiments"))
     return R
 

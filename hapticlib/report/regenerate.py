@@ -126,9 +126,10 @@ def manifest(built, data_dir) -> bytes:
 def regenerate(data_dir, *, check: bool = False, names=None, progress: bool | None = None):
     """Write (or, with ``check``, compare) every log under ``data_dir/experiments``.
 
-    Returns the list of relative paths that differ from the stored files (``check``) or that
-    were written. With ``names``, only those experiments are computed and the manifest is
-    left alone.
+    Returns the list of relative paths that differ from the stored files (``check``: also the
+    stale logs that no experiment produces any more) or that were written (the stale ones are
+    removed). With ``names``, only those experiments are computed and the manifest is left
+    alone.
     """
     data_dir = Path(data_dir)
     built = build(names, progress=progress)
@@ -147,4 +148,12 @@ def regenerate(data_dir, *, check: bool = False, names=None, progress: bool | No
         else:
             atomic_write(path, data)
             differ.append(rel)
+    if names is None:  # a log that no experiment produces any more is stale
+        stale = sorted(f"experiments/{p.name}" for p in (data_dir / "experiments").glob("*")
+                       if p.is_file() and f"experiments/{p.name}" not in outputs)
+        if check:
+            differ += stale
+        else:
+            for rel in stale:
+                (data_dir / rel).unlink()
     return differ

@@ -28,7 +28,7 @@ from .environment import penalty_step, project_out
 __all__ = ["Params", "State", "CHANNEL_NAMES", "COLUMN", "run", "DISPLAYS", "ENVIRONMENTS"]
 
 DISPLAYS = ("impedance", "admittance")
-ENVIRONMENTS = ("impedance", "admittance")
+ENVIRONMENTS = ("penalty", "constraint")
 
 #: Logged channels, in log order (names only; units and descriptions are in the simulator).
 CHANNEL_NAMES = ("x_h", "x_d", "v_d", "F_meas", "F_d", "x_e", "f_w", "x_sp")
@@ -87,6 +87,13 @@ class State(NamedTuple):
     ex: np.ndarray  # (2, nb): PD position error, m
     fc_prev: np.ndarray  # (2, nb): last commanded force (delay), N
     vcom_prev: np.ndarray  # (2, nb): last commanded velocity (delay), m/s
+    alive: np.ndarray  # (nb,): 1.0, or 0.0 once the trial has diverged (its actuator is cut off)
+
+
+#: A trial whose handle leaves +-DIVERGED metres (a thousand times the HBFD's workspace) has
+#: diverged: from then on its actuator is off. The model has no actuator saturation; this
+#: cut-off keeps every number finite, however unstable the loop.
+DIVERGED = 1e3
 
 
 @njit(cache=True)
@@ -212,7 +219,7 @@ def _control(P, xe, ve, cst, ex, fc_prev, vcom_prev, hp, ci, pv, po, b, g1, g2, 
 @njit(cache=True)
 def _block(k0, k1, b0, b1, P, S, gains, log):
     """Samples ``k0 .. k1 - 1`` of trials ``b0 .. b1 - 1``."""
-    z, xenc_prev, xe, ve, cst, ex, fc_prev, vcom_prev = S
+    z, xenc_prev, xe, ve, cst, ex, fc_prev, vcom_prev, alive = S
     Ad, Bd, noise, times, pos = P.Ad, P.Bd, P.noise, P.times, P.pos
     hp, ci, pv, po = P.hp, P.ci, P.pv, P.po
     n2 = z.shape[1]
@@ -244,9 +251,14 @@ def _block(k0, k1, b0, b1, P, S, gains, log):
                     fm[a] = _quant(f, P.q_f)
                 else:
                     fm[a] = 0.0
-            # 2. coupling and environment
+            # 2. coupling and environment (a diverged trial's actuator is off)
+            if alive[b] > 0.0 and not (abs(z[0, 0, b]) <= DIVERGED and abs(z[1, 0, b]) <= DIVERGED):
+                alive[b] = 0.0
             _control(P, xe, ve, cst, ex, fc_prev, vcom_prev, hp, ci, pv, po, b, gains[b, 0], gains[b, 1], vd, fm, fd,
                      fw)
+            if alive[b] == 0.0:
+                fd[0] = 0.0
+                fd[1] = 0.0
             # 3. log: the state at the sampling instant and this sample's commands
             for a in range(2):
                 log[k, _X_H + a, b] = z[a, 0, b]

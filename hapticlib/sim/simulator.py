@@ -68,10 +68,21 @@ from .environment import Scene
 from .human import GRASPS, Grasp, Intent
 from .plant import discrete_plant
 
-__all__ = ["Setup", "Result", "CHANNELS", "DISPLAYS", "ENVIRONMENTS", "simulate", "kernel_params", "MAX_WORK"]
+__all__ = ["Setup", "Result", "CHANNELS", "DISPLAYS", "ENVIRONMENTS", "check_environment", "simulate", "kernel_params",
+           "MAX_WORK"]
 
 DISPLAYS = kernel.DISPLAYS
 ENVIRONMENTS = kernel.ENVIRONMENTS
+#: The paper's names of the environments (section III): impedance (penalty) and admittance (constraint).
+_PAPER_NAMES = {"impedance": "penalty", "admittance": "constraint"}
+
+
+def check_environment(value) -> str:
+    """The environment's name, checked; the paper's names get a hint to the ones used here."""
+    if value in _PAPER_NAMES:
+        raise ValueError(f"environment must be one of {', '.join(repr(e) for e in ENVIRONMENTS)}, got {value!r} (the "
+                         f"paper's {value} environment is called {_PAPER_NAMES[value]!r} here)")
+    return _checks.choice("environment", value, ENVIRONMENTS)
 
 #: Logged channels, per axis (suffix _x, _y), SI units; their order is the kernel's.
 CHANNELS = (
@@ -102,8 +113,11 @@ class Setup:
     ----------
     device : Device
         The simulated ("true") device, per axis.
-    display, environment : {"impedance", "admittance"}
-        The architecture.
+    display : {"impedance", "admittance"}
+        The display.
+    environment : {"penalty", "constraint"}
+        The virtual environment: penalty walls (the paper's impedance environment, eq. 29)
+        or a god-object held by constraints (its admittance environment).
     scene : Scene
         Fixed objects, ``O_e``'s radius, ``k_obj``, ``m_e``.
     grasp, after_release : Grasp
@@ -151,7 +165,7 @@ class Setup:
     def __post_init__(self):
         _checks.instance("device", self.device, Device)
         _checks.choice("display", self.display, DISPLAYS)
-        _checks.choice("environment", self.environment, ENVIRONMENTS)
+        check_environment(self.environment)
         _checks.instance("scene", self.scene, Scene)
         _checks.instance("grasp", self.grasp, Grasp)
         _checks.instance("after_release", self.after_release, Grasp)
@@ -188,7 +202,8 @@ class Result:
 
     Channels are :data:`CHANNELS` per axis: column ``2 i`` is channel ``i`` on x, ``2 i + 1`` on
     y. ``gains[b]`` holds ``(k_c, b_c)`` (impedance display) or ``(m_c, b_c)`` (admittance).
-    ``final_state[b]`` is the chain's state per axis, ``(2, 2n)``.
+    ``final_state[b]`` is the chain's state per axis, ``(2, 2n)``. ``diverged[b]``: the handle
+    left +-1 km, and the trial's actuator was cut off from then on (:data:`hapticlib.sim.kernel.DIVERGED`).
     """
 
     setup: Setup
@@ -196,6 +211,7 @@ class Result:
     t: np.ndarray
     log: np.ndarray
     final_state: np.ndarray
+    diverged: np.ndarray | None = None
 
     def channel(self, name: str, axis: str = "x") -> np.ndarray:
         """One channel for every trial, ``(nb, n_steps)``."""
@@ -314,7 +330,7 @@ def simulate(setup: Setup, gains, *, progress: bool | None = None, chunk: int = 
     xe = np.zeros((2, nb))
     xe[0], xe[1] = x0, y0
     S = kernel.State(z=z, xenc_prev=xenc_prev, xe=xe, ve=np.zeros((2, nb)), cst=np.zeros((2, nb)),
-                     ex=np.zeros((2, nb)), fc_prev=np.zeros((2, nb)), vcom_prev=np.zeros((2, nb)))
+                     ex=np.zeros((2, nb)), fc_prev=np.zeros((2, nb)), vcom_prev=np.zeros((2, nb)), alive=np.ones(nb))
     log = np.zeros((N, 2 * N_CH, nb))
     if progress is None:
         progress = sys.stderr.isatty()
@@ -335,4 +351,4 @@ def simulate(setup: Setup, gains, *, progress: bool | None = None, chunk: int = 
         raise ValueError(f"the simulation overflowed (non-finite values in the log of trial {b}, gains "
                          f"{g[b].tolist()}): the gains or the scenario's values are far outside any physical range")
     return Result(setup=setup, gains=g, t=np.arange(N) * T, log=log.transpose(2, 0, 1),
-                  final_state=z.transpose(2, 0, 1))
+                  final_state=z.transpose(2, 0, 1), diverged=S.alive == 0.0)
