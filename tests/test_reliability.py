@@ -342,3 +342,18 @@ def test_a_temporary_file_left_by_sigkill_is_removed_by_the_next_write(workdir):
     assert status == 0, err
     assert not [q for q in workdir.iterdir() if q.name.endswith(".tmp")]     # ... the next write removes it
     assert math.isfinite(float((workdir / "log.csv").read_text().splitlines()[1].split(",")[0]))
+
+
+def test_simulation_work_is_capped_by_samples_substeps_and_masses():
+    import dataclasses
+
+    from hapticlib.io.scenario import load_scenario
+    from hapticlib.sim.simulator import MAX_WORK, simulate
+
+    s = load_scenario(SCENARIO).setup
+    chain = Device(masses=(0.1,) * 50, stiffness=(1e5,) * 49, damping=(10.0,) * 49, ground_damping=5.0,
+                   sample_time=1e-3)
+    big = dataclasses.replace(s, device=chain, substeps=1000, duration=1000.0)
+    with pytest.raises(ValueError, match="limit") as info:
+        simulate(big, [[50e3, 100.0]], progress=False)
+    assert f"{MAX_WORK:.3g}" in str(info.value) and "duration" in str(info.value)
