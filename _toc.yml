@@ -6,6 +6,7 @@ chapters:
   - file: book/admittance
   - file: book/exact
   - file: book/experiments
+  - file: book/measured
   - file: book/fidelity
   - file: book/environment
   - file: book/references

@@ -8,16 +8,23 @@
     python -m hapticlib zwidth admittance DEVICE.toml --kp 50e3 --kd 100 --mc 8 --bc 400 [--model ...] [--json]
     python -m hapticlib verify impedance DEVICE.toml --kc 50e3 --bc 100 [--delay] [--json]
     python -m hapticlib verify admittance DEVICE.toml --kp 50e3 --kd 100 --mc 31 --bc 1550 [--delay] [--json]
+    python -m hapticlib response DEVICE.toml --out RESPONSE.csv [--model ...] [--wmin 1] [--n 10000] [--json]
     python -m hapticlib simulate SCENARIO.toml --out LOG.csv [--json]
     python -m hapticlib experiments regenerate [--check] [--data DIR] [--only NAME ...]
+
+A device file describes a lumped-mass chain or points to a measured response (``response =
+"file.csv"``, see :mod:`hapticlib.io.responsefile`); ``design`` and ``zwidth`` work on both, on
+a measured response's own grid (``--wmin`` selects the part at or above it, ``--n`` does not
+apply, nor does ``--model``). ``verify`` needs a chain.
 
 Bad input (a device-file or scenario-file error, a negative or non-finite option, a missing
 option) prints one line on stderr and exits with status 2, never a traceback, and writes no
 file. ``--json`` prints one JSON object.
 
-Every coupling that ``design`` and ``zwidth`` print is checked in the exact sampled loop
-(:func:`hapticlib.sim.exact.verify`, without the implementation delay): the JSON says
-``verified`` and ``worst_radius``, the text adds a warning line when the check fails. Both also
+Every coupling that ``design`` and ``zwidth`` print for a chain is checked in the exact sampled
+loop (:func:`hapticlib.sim.exact.verify`, without the implementation delay): the JSON says
+``verified`` and ``worst_radius``, the text adds a warning line when the check fails (for a
+measured response ``verified`` is null and the text says the check was not made). Both also
 report Llewellyn's precondition, the largest pole of the two-port (``max_pole``).
 """
 
@@ -169,6 +176,15 @@ def build_parser() -> argparse.ArgumentParser:
     va.add_argument("--bc", type=_number("--bc", "N*s/m", allow_zero=False), required=True, help="coupling damping b_c in N*s/m")
     va.add_argument("--delay", action="store_true", help="with the one-sample implementation delay")
 
+    rsp = verbs.add_parser("response", help="write a device's discrete two-port response as a CSV",
+                           description="Write the discrete two-port response of a device (eq. (2) or the sampled "
+                           "model) on a frequency grid, in the format a device file's 'response' key reads: "
+                           "w_rad_per_s, then the real and imaginary parts of Y11, Y12, Y21, Y22 (the paper's sign "
+                           "convention, [v_h, -v_d] per [F_h, F_d], m/(N*s)) and of F_meas per F_h and per F_d.")
+    _common(rsp)
+    rsp.add_argument("--out", metavar="RESPONSE.csv", required=True,
+                     help="CSV to write (replaced atomically; not the device file itself)")
+
     sim = verbs.add_parser("simulate", help="simulate one trial of a scenario file, write its log, judge stability",
                            description="Simulate one trial of the sampled-data haptic simulation described by a "
                            "scenario file (device file, display and environment, coupling gains k_c (N/m) and b_c "
@@ -264,13 +280,20 @@ def _experiments(args) -> tuple[dict, str, int]:
 
 
 def _check(device, display, coupling, controller=None, delay=False):
-    """The verification of a coupling in the exact sampled loop (``sim.exact.verify``)."""
+    """The verification of a coupling in the exact sampled loop (``sim.exact.verify``); ``None``
+    for a device that is not a chain (the exact loop needs one)."""
+    from .model.device import Device
     from .sim.exact import verify
 
+    if not isinstance(device, Device):
+        return None
     return verify(device, display, coupling, controller=controller, delay=delay)
 
 
 def _verified(v, what="this coupling") -> tuple[dict, str]:
+    if v is None:
+        return {"verified": None, "worst_radius": None}, (f"\nnot verified in the exact sampled loop: it needs a "
+                                                          f"lumped-mass chain, and {what} is for a measured response")
     out = {"verified": v.stable, "worst_radius": v.worst_radius}
     if v.stable:
         return out, ""
@@ -286,9 +309,19 @@ def _uncertain(u: float) -> str:
     return f" (known to +-{u:.2%} only: the bound cancels at low frequency on this grid)" if u > 1e-6 else ""
 
 
+def _poles(f, device, *args):
+    """The poles for Llewellyn's precondition, ``None`` for a measured response (no model)."""
+    from .model.measured import MeasuredDevice
+
+    return None if isinstance(device, MeasuredDevice) else f(device, *args)
+
+
 def _precondition(poles) -> tuple[dict, str]:
     import numpy as np
 
+    if poles is None:
+        return {"max_pole": None, "precondition": None}, ("\nLlewellyn's precondition (no pole outside the unit "
+                                                          "circle) is not checked: a measured response has no model")
     top = float(np.max(np.abs(poles)))
     ok = top <= 1.0 + 1e-9
     return {"max_pole": top, "precondition": ok}, ("" if ok else f"\nWARNING: the two-port has a pole outside the unit "
@@ -305,11 +338,28 @@ def _run(args) -> tuple[dict, str]:
     from .io.devicefile import load_device
     from .model.discretize import twoport_poles
 
+    from .model.device import Device
+    from .model.measured import MeasuredDevice, measured_grid
+
     device = load_device(args.device)
+    measured = isinstance(device, MeasuredDevice)
     if args.verb == "verify":
+        if not isinstance(device, Device):
+            raise UsageError(f"{args.device}: verify needs a model of the device (a lumped-mass chain) to build the "
+                             "exact sampled loop; this device file gives a measured response")
         return _verify(args, device)
-    common = {"device": device.name, "model": args.model, "wmin": args.wmin, "n": args.n}
-    grid = f"grid {args.n} points from {args.wmin:g} rad/s to Nyquist, model {args.model}"
+    if args.verb == "response":
+        return _response(args, device)
+    if measured and args.model != "eq2":
+        raise UsageError(f"--model {args.model}: a measured response is already the sampled two-port; --model does "
+                         "not apply to it")
+    if measured:
+        w = measured_grid(device, args.wmin)
+        common = {"device": device.name, "model": "measured", "wmin": args.wmin, "n": int(w.size)}
+        grid = f"the response's {w.size} points from {w[0]:.4g} to {w[-1]:.4g} rad/s"
+    else:
+        common = {"device": device.name, "model": args.model, "wmin": args.wmin, "n": args.n}
+        grid = f"grid {args.n} points from {args.wmin:g} rad/s to Nyquist, model {args.model}"
     if args.verb == "design" and args.display == "impedance":
         r = design_impedance(device, args.bc, args.wmin, args.n, model=args.model)
         out = {"kc_max": r.kc_max, "bc": r.b_c, "feasible": r.feasible, "w_bind": r.w_bind,
@@ -318,7 +368,7 @@ def _run(args) -> tuple[dict, str]:
                 f"largest k_c meeting eq. (9): {r.kc_max:.6g} N/m ({r.kc_max / 1e3:.4g} kN/m)"
                 + ("" if r.feasible else " -- no k_c works with this b_c") + _uncertain(r.uncertainty) + "\n"
                 f"the bound binds at {r.w_bind:.4g} rad/s ({grid})")
-        pre, warn_p = _precondition(twoport_poles(device, args.model))
+        pre, warn_p = _precondition(_poles(twoport_poles, device, args.model))
         checked, warn = ({"verified": None, "worst_radius": None}, "")
         if r.feasible and (r.kc_max > 0 or r.b_c > 0):
             checked, warn = _verified(_check(device, "impedance", SpringDamperCoupling(r.kc_max, r.b_c)), "this design")
@@ -332,7 +382,7 @@ def _run(args) -> tuple[dict, str]:
                 f"smallest coupling meeting eq. (21): m_c = {r.mc_min:.5g} kg, b_c = {r.bc_min:.5g} N*s/m"
                 + ("" if r.feasible else " -- no finite coupling works") + _uncertain(r.uncertainty) + "\n"
                 f"the bound binds at {r.w_bind:.4g} rad/s ({grid})")
-        pre, warn_p = _precondition(display_poles(device, pd, args.model))
+        pre, warn_p = _precondition(_poles(display_poles, device, pd, args.model))
         checked, warn = ({"verified": None, "worst_radius": None}, "")
         if r.feasible and r.mc_min > 0:
             checked, warn = _verified(_check(device, "admittance", MassDamperCoupling(r.mc_min, r.bc_min), pd),
@@ -344,10 +394,10 @@ def _run(args) -> tuple[dict, str]:
         out = {"unconditionally_stable": rep.unconditionally_stable, "k_max": f.k_max, "b_min": f.b_min,
                "m_min": f.m_min, "kc": args.kc, "bc": args.bc, **common}
         text = (f"{device.name}: impedance display, k_c = {args.kc:g} N/m, b_c = {args.bc:g} N*s/m\n"
-                f"unconditionally stable (eq. 8, {args.model}): {'yes' if rep.unconditionally_stable else 'no'}\n"
+                f"unconditionally stable (eq. 8, {common['model']}): {'yes' if rep.unconditionally_stable else 'no'}\n"
                 f"k_max = {f.k_max:.5g} N/m, b_min = {f.b_min:.4g} N*s/m, m_min = {f.m_min:.4g} kg "
                 f"(at {f.w0:g} rad/s)")
-        pre, warn_p = _precondition(twoport_poles(device, args.model))
+        pre, warn_p = _precondition(_poles(twoport_poles, device, args.model))
         checked, warn = _verified(_check(device, "impedance", coupling))
     else:
         pd = PDController(args.kp, args.kd)
@@ -358,12 +408,39 @@ def _run(args) -> tuple[dict, str]:
                "m_min": f.m_min, "kp": args.kp, "kd": args.kd, "mc": args.mc, "bc": args.bc, **common}
         text = (f"{device.name}: admittance display, k_p = {args.kp:g} N/m, k_d = {args.kd:g} N*s/m, "
                 f"m_c = {args.mc:g} kg, b_c = {args.bc:g} N*s/m\n"
-                f"unconditionally stable (eq. 20, {args.model}): {'yes' if rep.unconditionally_stable else 'no'}\n"
+                f"unconditionally stable (eq. 20, {common['model']}): {'yes' if rep.unconditionally_stable else 'no'}\n"
                 f"k_max = {f.k_max:.5g} N/m, b_min = {f.b_min:.4g} N*s/m, m_min = {f.m_min:.4g} kg "
                 f"(at {f.w0:g} rad/s)")
-        pre, warn_p = _precondition(display_poles(device, pd, args.model))
+        pre, warn_p = _precondition(_poles(display_poles, device, pd, args.model))
         checked, warn = _verified(_check(device, "admittance", coupling, pd))
     return {**out, **pre, **checked}, text + warn_p + warn
+
+
+def _response(args, device) -> tuple[dict, str]:
+    import numpy as np
+
+    from .io.logs import atomic_write, check_writable
+    from .io.responsefile import response_csv_bytes
+    from .model.discretize import discrete_twoport, frequency_grid
+
+    out = args.out
+    if os.path.exists(out) and os.path.samefile(out, args.device):
+        raise UsageError(f"--out {out!r} is the device file, which this run reads; choose another file")
+    try:
+        check_writable(out, "response file")
+    except ValueError as exc:
+        raise UsageError(f"--out {out!r}: {exc}") from None
+    w = frequency_grid(device.sample_time, args.wmin, args.n)
+    has_f = device.n >= 2
+    Y, Fm = discrete_twoport(device, w, measured_force=has_f, model=args.model)
+    if not (np.all(np.isfinite(Y)) and (Fm is None or np.all(np.isfinite(Fm)))):
+        raise ValueError(f"{args.device}: the response is not finite on this grid")
+    atomic_write(out, response_csv_bytes(w, Y, Fm))
+    info = {"device": device.name, "model": args.model, "wmin": args.wmin, "n": args.n, "out": out,
+            "measured_force": has_f}
+    text = (f"{device.name}: discrete two-port ({args.model}) at {args.n} frequencies from {args.wmin:g} rad/s to "
+            f"Nyquist written to {out}" + ("" if has_f else " (one mass: no F_meas columns)"))
+    return info, text
 
 
 def _verify(args, device) -> tuple[dict, str]:

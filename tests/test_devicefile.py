@@ -122,7 +122,7 @@ def test_malformed_toml_keeps_line():
 
 # (changes to VALID, regex the message must match)
 BAD = {
-    "unknown-key-typo": (dict(dampin_ratio=0.1), r"unknown key 'dampin_ratio' \(did you mean 'damping_ratio'\?\); allowed keys: damping, "),
+    "unknown-key-typo": (dict(dampin_ratio=0.1), r"unknown key 'dampin_ratio' \(did you mean 'damping_ratio'\?\); allowed keys: accuracy, damping, "),
     "unknown-key-far": (dict(colour="red"), r"unknown key 'colour'; allowed keys"),
     "missing-sample_time": (dict(sample_time=None), r"missing required key 'sample_time'"),
     "missing-masses": (dict(masses=None), r"missing required key 'masses'"),

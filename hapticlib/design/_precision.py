@@ -28,7 +28,7 @@ def _spread(a, b):
     return np.where(a == b, 0.0, np.where(np.isfinite(a) & np.isfinite(b), d, np.inf))
 
 
-def certify(w, ends, *, largest: bool, wmin: float, equation: str) -> float:
+def certify(w, ends, *, largest: bool, wmin: float, equation: str, accuracy: float | None = None) -> float:
     """The relative uncertainty of the extremum of a per-frequency limit (``ValueError`` above
     :data:`MAX_UNCERTAINTY`).
 
@@ -45,6 +45,9 @@ def certify(w, ends, *, largest: bool, wmin: float, equation: str) -> float:
         The grid's lowest frequency (for the message).
     equation : str
         ``"eq. (9)"`` or ``"eq. (21)"`` (for the message).
+    accuracy : float, optional
+        The entries' relative accuracy, when it is a measurement's rather than rounding's (for
+        the message).
 
     Returns
     -------
@@ -72,6 +75,8 @@ def certify(w, ends, *, largest: bool, wmin: float, equation: str) -> float:
         where = f"{float(w[bad].max()):.2g}" if bad.any() else f"{float(w[0]):.2g}"
         advice = ""
     shown = "unbounded" if math.isinf(u) else f"{u:.1%}"
+    resolves = ("double precision resolves" if accuracy is None else
+                f"the response's stated accuracy ({accuracy:.2g} relative) resolves")
     raise ValueError(f"wmin = {wmin:g} rad/s is too low: below about {where} rad/s the bound of {equation} cancels "
-                     f"to less than double precision resolves, so the answer on this grid is not known (uncertainty "
+                     f"to less than {resolves}, so the answer on this grid is not known (uncertainty "
                      f"{shown}, more than {MAX_UNCERTAINTY:.0%}){advice}")

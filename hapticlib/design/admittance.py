@@ -20,7 +20,8 @@ import numpy as np
 
 from .. import _checks
 from ..model.device import Device
-from ..model.discretize import actuator_state_space, discrete_twoport, frequency_grid, twoport_poles
+from ..model.discretize import actuator_state_space, check_device, device_grid, discrete_twoport, twoport_poles
+from ..model.measured import entry_accuracy, stated_accuracy
 from ..model.twoport import ENTRY_RTOL, p22_bound, p22_bound_interval
 from ._precision import certify
 from .couplings import PDController, half_cot, largest_gain
@@ -93,12 +94,12 @@ def display_G(device: Device, controller: PDController, w, element=0, sign=+1.0,
     """``G`` of eq. (14) for a device and a PD loop on the grid ``w``, ``(nw, 2, 2)``; ``model`` is
     the discrete model of the device (:mod:`hapticlib.model.discretize`). With ``with_error``,
     ``(G, error)`` (:func:`admittance_display_error`)."""
-    _checks.instance("device", device, Device)
+    check_device(device)
     _checks.instance("controller", controller, PDController)
     Y, Fm = discrete_twoport(device, w, element=element, sign=sign, model=model)
     Kd = controller.gain(w, device.sample_time)
     G = admittance_display(Y, Fm, Kd)
-    return (G, admittance_display_error(Y, Fm, Kd)) if with_error else G
+    return (G, admittance_display_error(Y, Fm, Kd, entry_accuracy(device))) if with_error else G
 
 
 def admittance_interface(G, ZcA) -> np.ndarray:
@@ -189,17 +190,16 @@ def design_admittance(
         The discrete model of the device (:mod:`hapticlib.model.discretize`).
     """
     ratio = _checks.number("ratio", ratio, "1/s", positive=True)
-    _checks.instance("device", device, Device)
-    w = frequency_grid(device.sample_time, wmin, n)
+    w = device_grid(device, wmin, n)
     G, err = display_G(device, controller, w, element, sign, model, with_error=True)
     req = mc_requirements(G, w, device.sample_time, ratio)
-    u = certify(w, [_requirement(e, w, device.sample_time, ratio) for e in p22_bound_interval(G, err)], largest=True,
-                wmin=wmin, equation="eq. (21)")
+    u = certify(w, [_requirement(e, w, device.sample_time, ratio) for e in p22_bound_interval(G, err, rtol=entry_accuracy(device))], largest=True,
+                wmin=wmin, equation="eq. (21)", accuracy=stated_accuracy(device))
     i = int(np.argmax(req))
     mc = float(req[i])
     feasible = math.isfinite(mc)
     return AdmittanceDesign(ratio=ratio, mc_min=mc, bc_min=ratio * mc, w_bind=float(w[i]),
-                            feasible=feasible, wmin=float(wmin), n=int(n), model=model, uncertainty=u)
+                            feasible=feasible, wmin=float(wmin), n=int(w.size), model=model, uncertainty=u)
 
 
 def admittance_boundary(
@@ -213,15 +213,14 @@ def admittance_boundary(
     where no mass works.
     """
     b = np.atleast_1d(np.asarray(b_c, dtype=float))
-    _checks.instance("device", device, Device)
-    w = frequency_grid(device.sample_time, wmin, n)
+    w = device_grid(device, wmin, n)
     G, err = display_G(device, controller, w, element, sign, model, with_error=True)
     L = admittance_bound(G)
     T = device.sample_time
     pmax = largest_gain(L, 1.0 / b[:, None], T / 2.0, half_cot(w, T)).min(axis=-1)
     with np.errstate(divide="ignore"):
-        certify(w, [largest_gain(e, 1.0 / b[:, None], T / 2.0, half_cot(w, T)) for e in p22_bound_interval(G, err)],
-                largest=False, wmin=wmin, equation="eq. (21)")
+        certify(w, [largest_gain(e, 1.0 / b[:, None], T / 2.0, half_cot(w, T)) for e in p22_bound_interval(G, err, rtol=entry_accuracy(device))],
+                largest=False, wmin=wmin, equation="eq. (21)", accuracy=stated_accuracy(device))
     with np.errstate(divide="ignore"):
         return np.where(pmax > 0, 1.0 / pmax, np.nan)
 

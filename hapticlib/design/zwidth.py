@@ -11,10 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import _checks
 
 from ..model.device import Device
-from ..model.discretize import discrete_twoport, frequency_grid
+from ..model.discretize import device_grid, discrete_twoport
 from ..model.twoport import llewellyn
 from .admittance import admittance_interface, admittance_zwidth, display_G
 from .couplings import MassDamperCoupling, PDController, SpringDamperCoupling
@@ -61,8 +60,7 @@ class ImpedanceReport:
 def impedance_report(device: Device, coupling: SpringDamperCoupling, wmin: float = 1.0, n: int = 10_000,
                      model: str = "eq2") -> ImpedanceReport:
     """Llewellyn verdict of eq. (7) on the grid and the Z-width figures (eqs. 11, 12)."""
-    _checks.instance("device", device, Device)
-    w = frequency_grid(device.sample_time, wmin, n)
+    w = device_grid(device, wmin, n)
     Y = discrete_twoport(device, w, measured_force=False, model=model)[0]
     Zc = coupling.impedance(w, device.sample_time)
     res = llewellyn(impedance_interface(Y, Zc))
@@ -73,7 +71,7 @@ def impedance_report(device: Device, coupling: SpringDamperCoupling, wmin: float
         worst_margin_w=float(w[int(np.argmin(slack))]),
         figures=zwidth_figures(w, *impedance_zwidth(Y, Zc)),
         wmin=float(wmin),
-        n=int(n),
+        n=int(w.size),
     )
 
 
@@ -94,8 +92,7 @@ def admittance_report(
     model: str = "eq2",
 ) -> AdmittanceReport:
     """Llewellyn verdict of eq. (19) on the grid and the Z-width figures (eqs. 23, 24)."""
-    _checks.instance("device", device, Device)
-    w = frequency_grid(device.sample_time, wmin, n)
+    w = device_grid(device, wmin, n)
     G = display_G(device, controller, w, model=model)
     ZcA = coupling.impedance(w, device.sample_time)
     res = llewellyn(admittance_interface(G, ZcA))
@@ -105,5 +102,5 @@ def admittance_report(
         unconditionally_stable=bool(res.all),
         figures=zwidth_figures(w, *admittance_zwidth(G, ZcA)),
         wmin=float(wmin),
-        n=int(n),
+        n=int(w.size),
     )

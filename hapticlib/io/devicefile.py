@@ -57,12 +57,16 @@ _UNITS = {
     "damping_ratio": "dimensionless, eq. (28)",
     "damping": "N·s/m",
     "ground_damping": "N·s/m",
+    "response": "the path of a response CSV, relative to the device file",
+    "accuracy": "relative, a bound on the error of each entry of the response",
 }
 ALLOWED_KEYS = tuple(sorted(_UNITS))
 _REQUIRED = ("sample_time", "masses", "stiffness", "ground_damping")
+#: The keys of a device file that points to a measured response instead of describing a chain.
+_RESPONSE_KEYS = ("name", "sample_time", "response", "accuracy")
 
 
-def load_device(path) -> Device:
+def load_device(path):
     """Load a device from a TOML file.
 
     Parameters
@@ -87,10 +91,10 @@ def load_device(path) -> Device:
     """
     source = os.fspath(path)
     text = read_text_file(source, "device file")
-    return parse_device(text, source=source)
+    return parse_device(text, source=source, base_dir=os.path.dirname(os.path.abspath(source)))
 
 
-def parse_device(text_or_dict, source: str = "<string>") -> Device:
+def parse_device(text_or_dict, source: str = "<string>", base_dir=None):
     """Build a device from TOML text or from an already-parsed mapping.
 
     Parameters
@@ -99,12 +103,17 @@ def parse_device(text_or_dict, source: str = "<string>") -> Device:
         TOML text, or the dict :func:`tomllib.loads` would return for it.
     source : str, optional
         Name of the origin (a file name), used at the start of every error message.
+    base_dir : str or os.PathLike, optional
+        The folder a ``response`` path is relative to (default: the working directory).
 
     Returns
     -------
-    Device
+    Device or MeasuredDevice
         The validated device. With ``damping_ratio`` it is built by
-        :meth:`Device.from_damping_ratio`, with ``damping`` directly.
+        :meth:`Device.from_damping_ratio`, with ``damping`` directly; a file with ``response``
+        (and only ``name`` and ``sample_time`` besides) gives a
+        :class:`~hapticlib.model.measured.MeasuredDevice` read by
+        :func:`hapticlib.io.responsefile.read_response`.
 
     Raises
     ------
@@ -116,6 +125,10 @@ def parse_device(text_or_dict, source: str = "<string>") -> Device:
     data = toml_mapping(text_or_dict, source, "parse_device")
     with _checks.located(source):
         _checks.unknown_keys(data, _UNITS)
+        if "response" in data or "accuracy" in data:
+            if "response" not in data:
+                raise ValueError("'accuracy' belongs to a measured response: give 'response' too, or leave it out")
+            return _measured(data, source, base_dir)
         for key in _REQUIRED:
             if key not in data:
                 raise ValueError(f"missing required key {key!r} ({_UNITS[key]})")
@@ -132,6 +145,28 @@ def parse_device(text_or_dict, source: str = "<string>") -> Device:
         if has_ratio:
             return Device.from_damping_ratio(damping_ratio=data["damping_ratio"], **fields)
         return Device(damping=data["damping"], **fields)
+
+
+def _measured(data, source, base_dir):
+    from .responsefile import read_response
+
+    others = sorted(k for k in data if k not in _RESPONSE_KEYS)
+    if others:
+        raise ValueError(f"a device file with 'response' holds only {', '.join(repr(k) for k in _RESPONSE_KEYS)}; "
+                         f"got also {', '.join(repr(k) for k in others)} (a chain's keys describe a model, the "
+                         "response replaces it)")
+    if "sample_time" not in data:
+        raise ValueError("missing required key 'sample_time' (s)")
+    T = _checks.number("sample_time", data["sample_time"], "s", positive=True)
+    rel = _checks.text("response", data["response"], "the path of a response CSV")
+    if rel == "":
+        raise ValueError("response must be the path of a response CSV, got ''")
+    path = os.path.join(os.fspath(base_dir) if base_dir is not None else os.getcwd(), rel)
+    name = _checks.label("name", data.get("name", "measured device"))
+    acc = data.get("accuracy")
+    if acc is not None:
+        acc = _checks.number("accuracy", acc, "relative", positive=True)
+    return read_response(path, T, name, source=f"response = {rel!r}: {path}", accuracy=acc)
 
 
 def _toml_string(s: str) -> str:

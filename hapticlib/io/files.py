@@ -20,11 +20,12 @@ __all__ = ["MAX_BYTES", "read_text_file", "toml_mapping"]
 MAX_BYTES = 1_000_000
 
 
-def read_text_file(source, kind: str) -> str:
-    """The UTF-8 text of a regular file of at most :data:`MAX_BYTES` bytes.
+def read_text_file(source, kind: str, max_bytes: int = MAX_BYTES) -> str:
+    """The UTF-8 text of a regular file of at most ``max_bytes`` bytes (:data:`MAX_BYTES`).
 
     ``kind`` names the file in the messages ("device file", "scenario file").
     """
+    MAX_BYTES = max_bytes  # noqa: N806 -- the limit of this call
     source = os.fspath(source)
     try:
         st = os.stat(source)

@@ -69,6 +69,8 @@ __all__ = [
     "actuator_state_space",
     "twoport_poles",
     "MAX_WORK",
+    "check_device",
+    "device_grid",
 ]
 
 #: The discrete models of the device (see the module docstring).
@@ -77,6 +79,33 @@ MODELS = ("eq2", "sampled")
 #: Largest frequency points x masses a response may take (about 16 bytes a complex number, a
 #: few arrays of that size at once): beyond it a call is refused with the knobs to turn.
 MAX_WORK = 50_000_000
+
+
+def _device_types():
+    from .measured import MeasuredDevice
+    from .statespace import StateSpaceDevice
+
+    return (Device, StateSpaceDevice, MeasuredDevice)
+
+
+def check_device(device):
+    """``device`` if it is a kind of device every design function accepts, else
+    :class:`TypeError`: a lumped-mass chain (:class:`~hapticlib.model.device.Device`), a
+    continuous state-space model (:class:`~hapticlib.model.statespace.StateSpaceDevice`) or a
+    measured response (:class:`~hapticlib.model.measured.MeasuredDevice`)."""
+    return _checks.instance("device", device, _device_types(), "Device, StateSpaceDevice or MeasuredDevice")
+
+
+def device_grid(device, wmin: float = 1.0, n: int = 2000) -> np.ndarray:
+    """The frequency grid of a design on ``device``: :func:`frequency_grid` for a model, the
+    response's own frequencies at or above ``wmin`` for a measured device (``n`` does not
+    apply to it)."""
+    from .measured import MeasuredDevice, measured_grid
+
+    check_device(device)
+    if isinstance(device, MeasuredDevice):
+        return measured_grid(device, wmin)
+    return frequency_grid(device.sample_time, wmin, n)
 
 
 def frequency_grid(sample_time: float, wmin: float = 1.0, n: int = 2000) -> np.ndarray:
@@ -302,8 +331,21 @@ def discrete_twoport(device: Device, w, *, measured_force: bool = True, element:
         column by Tustin, the ``F_d`` column divided by ``s``, Tustin-mapped and multiplied
         by ``(z - 1)/(T z)``; with the sampled model, Tustin and exact ZOH.
     """
-    _checks.instance("device", device, Device)
+    from .measured import MeasuredDevice, measured_twoport
+    from .statespace import StateSpaceDevice, discrete_twoport_ss
+
+    check_device(device)
     model = _checks.choice("model", model, MODELS)
+    if isinstance(device, MeasuredDevice):
+        if model != "eq2":
+            raise ValueError(f"{device.name}: a measured response is already the sampled two-port; the model "
+                             f"{model!r} does not apply to it (leave the model at its default)")
+        return measured_twoport(device, w, measured_force=measured_force)
+    if isinstance(device, StateSpaceDevice):
+        if (element, sign) != (0, 1.0):
+            raise ValueError("element and sign choose the load cell of a chain; a state-space model has its own "
+                             "F_meas output")
+        return discrete_twoport_ss(device, w, measured_force=measured_force, model=model)
     T = device.sample_time
     w = _checks.frequencies("w", w, T)
     _check_work(device, w.size)
@@ -450,15 +492,20 @@ def actuator_state_space(device: Device, model: str = "eq2"):
     """
     from .device import input_matrix, state_matrix
     from .expm import expm
+    from .statespace import StateSpaceDevice, actuator_model_ss
 
-    _checks.instance("device", device, Device)
+    _checks.instance("device", device, (Device, StateSpaceDevice), "Device or StateSpaceDevice (a model)")
     model = _checks.choice("model", model, MODELS)
     T = device.sample_time
-    A = state_matrix(device)
-    b = input_matrix(device)[:, 1]
-    m = A.shape[0]
-    c = np.zeros(m)
-    c[device.n - 1] = 1.0  # x_d
+    if isinstance(device, StateSpaceDevice):
+        A, b, c = actuator_model_ss(device)
+        m = A.shape[0]
+    else:
+        A = state_matrix(device)
+        b = input_matrix(device)[:, 1]
+        m = A.shape[0]
+        c = np.zeros(m)
+        c[device.n - 1] = 1.0  # x_d
     if model == "eq2":
         Minv = np.linalg.inv((2.0 / T) * np.eye(m) - A)
         Phi = Minv @ ((2.0 / T) * np.eye(m) + A)
@@ -492,9 +539,12 @@ def twoport_poles(device: Device, model: str = "eq2") -> np.ndarray:
     only if no pole lies outside the unit circle (simple poles on it allowed).
     """
     from .device import state_matrix
+    from .statespace import StateSpaceDevice, twoport_poles_ss
 
-    _checks.instance("device", device, Device)
+    _checks.instance("device", device, (Device, StateSpaceDevice), "Device or StateSpaceDevice (a model)")
     model = _checks.choice("model", model, MODELS)
+    if isinstance(device, StateSpaceDevice):
+        return twoport_poles_ss(device, model)
     T = device.sample_time
     mu = np.linalg.eigvals(state_matrix(device))
     mu = np.delete(mu, _translation_index(mu))

@@ -1,0 +1,164 @@
+"""A device given by its measured discrete two-port response.
+
+The design bounds of eqs. (9) and (21) and the Z-width need only the discrete two-port on a
+frequency grid: ``Y = [v_h, -v_d]`` per ``[F_h, F_d]`` in the paper's sign convention (the
+controller injects ``F_d``, the encoder gives ``v_d``, a shaker or a hand gives ``F_h``), and,
+for the admittance display, the load cell ``F_meas`` per ``F_h`` and per ``F_d``. A
+:class:`MeasuredDevice` holds that response on its own grid; every design on it uses that
+grid (at or above ``wmin``; nothing is interpolated or extrapolated).
+
+A measured response is already the sampled two-port: it has no discrete *model* to choose,
+and no chain to verify in the exact sampled loop (:mod:`hapticlib.sim.exact` needs one).
+:func:`synthesize` makes one from any device, with optional noise, for examples and tests.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _checks
+
+__all__ = ["MeasuredDevice", "synthesize", "measured_grid", "measured_twoport", "entry_accuracy", "stated_accuracy"]
+
+
+@dataclass(frozen=True, eq=False)
+class MeasuredDevice:
+    """A measured discrete two-port.
+
+    Attributes
+    ----------
+    w : ndarray, shape (nw,)
+        Strictly increasing angular frequencies in ``(0, pi/T)``, rad/s.
+    Y : ndarray, complex, shape (nw, 2, 2)
+        The two-port admittance, ``Y[:, 0, 0] = v_h/F_h``, ``Y[:, 1, 1] = -v_d/F_d``.
+    Fm : ndarray, complex, shape (nw, 2), or None
+        ``F_meas`` per ``F_h`` and per ``F_d`` (needed by the admittance display).
+    sample_time : float
+        ``T``, s.
+    name, source : str
+        A name, and where the response came from (a file).
+    accuracy : float
+        A bound on the relative error of each entry's real and imaginary part, in
+        ``(0, 1e-3]``; the designs carry the uncertainty it implies and refuse a grid where it
+        exceeds 1 % (:mod:`hapticlib.design._precision`). By default that of an exact
+        computation (:data:`hapticlib.model.twoport.ENTRY_RTOL`): state the measurement's.
+    """
+
+    w: np.ndarray
+    Y: np.ndarray
+    Fm: np.ndarray | None
+    sample_time: float
+    name: str = "measured device"
+    source: str = ""
+    accuracy: float | None = None
+
+    def __post_init__(self):
+        T = _checks.number("sample_time", self.sample_time, "s", positive=True)
+        w = _checks.frequencies("w", self.w, T)
+        if w.size < 2:
+            raise ValueError(f"w must hold at least 2 frequencies, got {w.size}")
+        if np.any(np.diff(w) <= 0):
+            i = int(np.argmax(np.diff(w) <= 0)) + 1
+            raise ValueError(f"w must be strictly increasing, got {w[i - 1]!r} then {w[i]!r} at index {i}")
+        Y = _checks.array("Y", self.Y, shape=(2, 2), dtype=complex)
+        if Y.shape != (w.size, 2, 2):
+            raise ValueError(f"Y must have shape ({w.size}, 2, 2), got {Y.shape}")
+        Fm = None
+        if self.Fm is not None:
+            Fm = _checks.array("Fm", self.Fm, dtype=complex)
+            if Fm.shape != (w.size, 2):
+                raise ValueError(f"Fm must have shape ({w.size}, 2), got {Fm.shape}")
+            Fm.setflags(write=False)
+        for a in (w, Y):
+            a.setflags(write=False)
+        object.__setattr__(self, "w", w)
+        object.__setattr__(self, "Y", Y)
+        object.__setattr__(self, "Fm", Fm)
+        object.__setattr__(self, "sample_time", T)
+        object.__setattr__(self, "name", _checks.label("name", self.name))
+        object.__setattr__(self, "source", _checks.text("source", self.source))
+        from .twoport import ENTRY_RTOL
+
+        acc = ENTRY_RTOL if self.accuracy is None else _checks.number("accuracy", self.accuracy, positive=True)
+        if acc > 1e-3:
+            raise ValueError(f"accuracy must be at most 1e-3 (relative error of the entries), got {acc!r}: the bounds "
+                             "of eqs. (9) and (21) cannot be resolved from a response that coarse")
+        object.__setattr__(self, "accuracy", max(float(acc), ENTRY_RTOL))
+
+    @property
+    def has_measured_force(self) -> bool:
+        return self.Fm is not None
+
+
+def stated_accuracy(device):
+    """A measured response's accuracy (for messages), ``None`` for a computed two-port."""
+    return device.accuracy if isinstance(device, MeasuredDevice) else None
+
+
+def entry_accuracy(device) -> float:
+    """The relative accuracy of a device's two-port entries: a measured response's stated
+    ``accuracy``, :data:`hapticlib.model.twoport.ENTRY_RTOL` for a computed one."""
+    from .twoport import ENTRY_RTOL
+
+    return device.accuracy if isinstance(device, MeasuredDevice) else ENTRY_RTOL
+
+
+def measured_grid(device: MeasuredDevice, wmin: float = 1.0) -> np.ndarray:
+    """The part of the device's grid at or above ``wmin`` (at least 2 points)."""
+    wmin = _checks.number("wmin", wmin, "rad/s", positive=True)
+    w = device.w[device.w >= wmin]
+    if w.size < 2:
+        raise ValueError(f"wmin = {wmin:g} rad/s leaves {w.size} of the response's frequencies ({device.w[0]:.6g} to "
+                         f"{device.w[-1]:.6g} rad/s); at least 2 are needed")
+    return w
+
+
+def measured_twoport(device: MeasuredDevice, w, *, measured_force: bool = True):
+    """``(Y, Fm)`` at frequencies ``w`` that are points of the device's grid."""
+    w = _checks.frequencies("w", w, device.sample_time)
+    idx = np.searchsorted(device.w, w)
+    ok = (idx < device.w.size) & (device.w[np.minimum(idx, device.w.size - 1)] == w)
+    if not ok.all():
+        i = int(np.argmin(ok))
+        raise ValueError(f"{device.name}: a measured response is known only on its own grid; w[{i}] = {w[i]!r} rad/s "
+                         "is not one of its frequencies (no interpolation)")
+    if measured_force and device.Fm is None:
+        raise ValueError(f"{device.name}: the response has no F_meas columns (Fm1_re ... Fm2_im), which the "
+                         "admittance display needs")
+    Y = np.array(device.Y[idx])
+    Fm = np.array(device.Fm[idx]) if measured_force else None
+    return Y, Fm
+
+
+def synthesize(device, w, *, model: str = "eq2", noise: float = 0.0, seed: int = 0,
+               name: str | None = None, accuracy: float | None = None) -> MeasuredDevice:
+    """A :class:`MeasuredDevice` from a model's discrete two-port, with noise.
+
+    ``noise`` is the relative standard deviation of a complex Gaussian error on every entry
+    (each entry times ``1 + noise (a + j b)/sqrt(2)``, ``a, b`` standard normal), drawn with
+    ``numpy.random.default_rng(seed)``. ``accuracy`` defaults to four standard deviations of a
+    part, ``4 noise / sqrt(2)`` (none of the parts of a few thousand entries is likely to exceed
+    it).
+    """
+    from .discretize import discrete_twoport
+
+    noise = _checks.number("noise", noise, nonnegative=True)
+    seed = _checks.integer("seed", seed, "a non-negative integer", low=0)
+    has_f = getattr(device, "has_measured_force", None)
+    has_f = (device.n >= 2) if has_f is None else has_f
+    Y, Fm = discrete_twoport(device, w, measured_force=has_f, model=model)
+    if noise > 0:
+        rng = np.random.default_rng(seed)
+
+        def noisy(a):
+            e = rng.standard_normal(a.shape) + 1j * rng.standard_normal(a.shape)
+            return a * (1.0 + noise * e / np.sqrt(2.0))
+
+        Y = noisy(Y)
+        Fm = noisy(Fm) if Fm is not None else None
+    label = name if name is not None else f"{device.name} (synthesized, {model}, noise {noise:g})"
+    if accuracy is None and noise > 0:
+        accuracy = min(4.0 * noise / np.sqrt(2.0), 1e-3)
+    return MeasuredDevice(np.asarray(w, dtype=float), Y, Fm, device.sample_time, label, accuracy=accuracy)

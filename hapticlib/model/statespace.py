@@ -1,0 +1,261 @@
+"""A device given as a continuous state-space model (from system identification).
+
+A device engineer often has no lumped-mass chain of the device but a model identified from
+measurements: a continuous linear system with the inputs ``(F_h, F_d)`` (the force of the
+human at the handle and the actuator's force, with the sign convention of
+:func:`hapticlib.model.device.input_matrix`) and the outputs ``(v_h, v_d)`` (handle and
+actuator velocity), optionally a third, ``F_meas`` (the load cell, which the admittance display
+needs). :class:`StateSpaceDevice` holds its matrices; :func:`from_system` takes a
+``control.StateSpace`` (python-control), :func:`from_chain` builds one from a chain
+:class:`~hapticlib.model.device.Device` (for tests and as an example).
+
+The discrete two-port follows the chain's rules exactly (:mod:`hapticlib.model.discretize`):
+
+* eq. (2): ``Y11 = Y(s)``, ``Y21 = -v_d/F_h`` at Tustin's ``s``; the actuator column is the
+  position response ``Y(s)/s`` at Tustin's ``s`` times the backward difference ``(z-1)/(Tz)``;
+  ``F_meas``: per ``F_h`` at Tustin's ``s``, per ``F_d`` divided by ``s`` and times the difference;
+* the sampled model: the human column by Tustin (``Y21`` through the first difference of
+  ``x_d``), the actuator column by the exact zero-order hold of the system with ``x_d`` as the
+  integral of ``v_d`` (``v_d`` then the first difference of the sampled ``x_d``).
+
+The continuous responses are evaluated by solving ``(sI - A) X = B`` at each frequency; the
+zero-order hold through the eigenvalues of the augmented ``A`` where they are well conditioned
+(which keeps the digits of ``z - e^{μT}`` at low frequency), by a solve otherwise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _checks
+
+__all__ = ["StateSpaceDevice", "from_system", "from_chain", "continuous_response", "discrete_twoport_ss",
+           "twoport_poles_ss", "actuator_model_ss"]
+
+
+@dataclass(frozen=True, eq=False)
+class StateSpaceDevice:
+    """A continuous state-space model of a device, ``dx/dt = A x + B u``, ``y = C x + D u``.
+
+    Attributes
+    ----------
+    A, B, C, D : ndarray
+        Shapes ``(m, m)``, ``(m, 2)``, ``(p, m)``, ``(p, 2)``; inputs ``u = (F_h, F_d)``,
+        outputs ``y = (v_h, v_d)`` or ``(v_h, v_d, F_meas)`` (``p`` = 2 or 3); SI units.
+    sample_time : float
+        ``T`` of the controller, s.
+    name : str
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    sample_time: float
+    name: str = "state-space device"
+
+    def __post_init__(self):
+        A = _checks.array("A", self.A, dtype=float)
+        if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] < 1:
+            raise ValueError(f"A must be a square (m, m) matrix, got shape {A.shape}")
+        m = A.shape[0]
+        B = _checks.array("B", self.B, dtype=float)
+        if B.shape != (m, 2):
+            raise ValueError(f"B must have shape ({m}, 2) (inputs F_h, F_d), got {B.shape}")
+        C = _checks.array("C", self.C, dtype=float)
+        if C.ndim != 2 or C.shape[1] != m or C.shape[0] not in (2, 3):
+            raise ValueError(f"C must have shape (2, {m}) or (3, {m}) (outputs v_h, v_d[, F_meas]), got {C.shape}")
+        D = _checks.array("D", self.D, dtype=float)
+        if D.shape != (C.shape[0], 2):
+            raise ValueError(f"D must have shape ({C.shape[0]}, 2), got {D.shape}")
+        for name, M in (("A", A), ("B", B), ("C", C), ("D", D)):
+            M.setflags(write=False)
+            object.__setattr__(self, name, M)
+        object.__setattr__(self, "sample_time", _checks.number("sample_time", self.sample_time, "s", positive=True))
+        object.__setattr__(self, "name", _checks.label("name", self.name))
+
+    @property
+    def has_measured_force(self) -> bool:
+        """Whether the model has the load-cell output ``F_meas``."""
+        return self.C.shape[0] == 3
+
+    @property
+    def n_states(self) -> int:
+        return self.A.shape[0]
+
+
+def from_system(system, sample_time: float, name: str = "state-space device") -> StateSpaceDevice:
+    """A :class:`StateSpaceDevice` from a continuous ``control.StateSpace`` (or any object with
+    ``A, B, C, D`` and ``dt`` = 0 or ``None``)."""
+    for attr in ("A", "B", "C", "D"):
+        if not hasattr(system, attr):
+            raise TypeError(f"system must be a continuous state-space model (control.StateSpace), got "
+                            f"{type(system).__name__}")
+    dt = getattr(system, "dt", 0)
+    if dt not in (0, None, False):
+        raise ValueError(f"system must be continuous (dt = 0), got dt = {dt!r}: give the continuous model, the "
+                         "discretization is hapticlib's")
+    return StateSpaceDevice(np.asarray(system.A, dtype=float), np.asarray(system.B, dtype=float),
+                            np.asarray(system.C, dtype=float), np.asarray(system.D, dtype=float), sample_time, name)
+
+
+def from_chain(device, measured_force: bool = True, element: int = 0, sign: float = +1.0) -> StateSpaceDevice:
+    """The state-space model of a chain :class:`~hapticlib.model.device.Device` (eq. 25): states
+    ``(x, dx/dt)``, outputs ``v_h``, ``v_d`` and (with ``measured_force``) ``F_meas`` of eq. (27)."""
+    from .device import Device, input_matrix, measured_force_row, state_matrix
+
+    _checks.instance("device", device, Device)
+    n = device.n
+    rows = [np.zeros(2 * n), np.zeros(2 * n)]
+    rows[0][n] = 1.0
+    rows[1][2 * n - 1] = 1.0
+    if measured_force:
+        cx, cv = measured_force_row(device, element, sign)
+        rows.append(np.concatenate([cx, cv]))
+    C = np.array(rows)
+    return StateSpaceDevice(state_matrix(device), input_matrix(device), C, np.zeros((C.shape[0], 2)),
+                            device.sample_time, device.name)
+
+
+def _modal(A):
+    """``(mu, V, Vinv)`` if ``A`` is diagonalizable with a well-conditioned basis, else ``None``."""
+    mu, V = np.linalg.eig(A)
+    cond = np.linalg.cond(V)
+    if not (np.isfinite(cond) and cond < 1e8):
+        return None
+    return mu, V, np.linalg.inv(V)
+
+
+def continuous_response(device: StateSpaceDevice, s, *, divide_by_s: bool = False) -> np.ndarray:
+    """``C (sI - A)^{-1} B + D`` (or that divided by ``s``) at the complex frequencies ``s``,
+    shape ``(ns, p, 2)``, by solving ``(sI - A) X = B`` at each ``s`` (a sum over modes loses
+    the small off-diagonal responses near the Nyquist frequency)."""
+    s = np.asarray(s, dtype=complex)
+    A, B, C, D = device.A, device.B, device.C, device.D
+    m = A.shape[0]
+    M = s[:, None, None] * np.eye(m) - A
+    H = C @ np.linalg.solve(M, np.broadcast_to(B.astype(complex), (s.size, m, 2))) + D
+    return H / s[:, None, None] if divide_by_s else H
+
+
+def _position_row(device: StateSpaceDevice):
+    """A row ``r`` with ``x_d = r x`` (up to a constant) if the states already hold the actuator's
+    position (``r A = c_vd`` and ``r B = d_vd``, as for a chain's ``(x, dx/dt)``), else ``None``."""
+    A, B, C, D = device.A, device.B, device.C, device.D
+    AB = np.hstack([A, B])
+    target = np.concatenate([C[1], D[1]])
+    if not np.any(target):
+        return None
+    r, *_ = np.linalg.lstsq(AB.T, target, rcond=None)
+    tol = 1e-12 * max(np.abs(target).max(), np.abs(r).max() * np.abs(AB).max())
+    return r if np.abs(r @ AB - target).max() <= tol else None
+
+
+def _augmented(device: StateSpaceDevice):
+    """The system with the outputs ``v_h``, ``x_d`` and, if present, ``F_meas``: ``(A, B, C, D)``.
+    Where the states hold ``x_d`` already (:func:`_position_row`) that is an output row; else
+    ``x_d``, the integral of ``v_d``, is an extra state."""
+    A, B, C, D = device.A, device.B, device.C, device.D
+    m = A.shape[0]
+    r = _position_row(device)
+    if r is not None:
+        rows = [C[0], r] + ([C[2]] if device.has_measured_force else [])
+        drows = [D[0], np.zeros(2)] + ([D[2]] if device.has_measured_force else [])
+        return A, B, np.array(rows), np.array(drows)
+    Aa = np.zeros((m + 1, m + 1))
+    Aa[:m, :m] = A
+    Aa[m, :m] = C[1]
+    Ba = np.vstack([B, D[1:2]])
+    rows = [np.concatenate([C[0], [0.0]]), np.concatenate([np.zeros(m), [1.0]])]
+    drows = [D[0], np.zeros(2)]
+    if device.has_measured_force:
+        rows.append(np.concatenate([C[2], [0.0]]))
+        drows.append(D[2])
+    return Aa, Ba, np.array(rows), np.array(drows)
+
+
+def _zoh_column(A, b, C, d, T, w) -> np.ndarray:
+    """Exact zero-order-hold responses ``C (zI - Φ)^{-1} Γ + d`` at ``z = e^{jwT}``, ``(p, nw)``."""
+    from .expm import expm
+
+    m = A.shape[0]
+    theta = w * T
+    zm1 = 2j * np.sin(0.5 * theta) * np.exp(0.5j * theta)  # z - 1, without cancellation
+    md = _modal(A)
+    if md is not None:
+        mu, V, Vi = md
+        muT = mu * T
+        em1 = np.expm1(muT)
+        small = np.abs(muT) < 1e-12
+        phi = np.where(small, T, em1 / np.where(small, 1.0, mu))
+        R = (C @ V) * ((Vi @ b) * phi)[None, :]
+        return R @ (1.0 / (zm1[None, :] - em1[:, None])) + d[:, None]
+    big = np.zeros((m + 1, m + 1))
+    big[:m, :m] = A * T
+    big[:m, m] = b * T
+    E = expm(big)
+    Phi, Gam = E[:m, :m], E[:m, m]
+    M = (zm1 + 1.0)[:, None, None] * np.eye(m) - Phi
+    X = np.linalg.solve(M, np.broadcast_to(Gam.astype(complex), (w.size, m))[..., None])[..., 0]
+    return (X @ C.T).T + d[:, None]
+
+
+def discrete_twoport_ss(device: StateSpaceDevice, w, *, measured_force: bool = True, model: str = "eq2"):
+    """``(Y, Fm)`` of a state-space device on the grid ``w`` (see the module docstring and
+    :func:`hapticlib.model.discretize.discrete_twoport`)."""
+    from .discretize import MODELS, backward_difference, tustin_s
+
+    _checks.instance("device", device, StateSpaceDevice)
+    model = _checks.choice("model", model, MODELS)
+    T = device.sample_time
+    w = _checks.frequencies("w", w, T)
+    if measured_force and not device.has_measured_force:
+        raise ValueError(f"{device.name}: the state-space model has no F_meas output (a third row of C), which the "
+                         "admittance display needs")
+    s = tustin_s(w, T)
+    bd = backward_difference(w, T)
+    H = continuous_response(device, s)  # (nw, p, 2)
+    Hs = continuous_response(device, s, divide_by_s=True)
+    Y = np.empty((w.size, 2, 2), dtype=complex)
+    Y[:, 0, 0] = H[:, 0, 0]
+    Y[:, 1, 0] = -bd * Hs[:, 1, 0] if model == "sampled" else -H[:, 1, 0]
+    Y[:, 0, 1] = bd * Hs[:, 0, 1]
+    Y[:, 1, 1] = -bd * Hs[:, 1, 1]
+    Fm = None
+    if measured_force:
+        Fm = np.empty((w.size, 2), dtype=complex)
+        Fm[:, 0] = H[:, 2, 0]
+        Fm[:, 1] = bd * Hs[:, 2, 1]
+    if model == "sampled":
+        Aa, Ba, Ca, Da = _augmented(device)
+        G = _zoh_column(Aa, Ba[:, 1], Ca, Da[:, 1], T, w)
+        Y[:, 0, 1] = G[0]
+        Y[:, 1, 1] = -bd * G[1]
+        if measured_force:
+            Fm[:, 1] = G[2]
+    return Y, Fm
+
+
+def twoport_poles_ss(device: StateSpaceDevice, model: str = "eq2") -> np.ndarray:
+    """Poles of the discrete two-port of a state-space device: the eigenvalues of ``A`` mapped by
+    Tustin's rule (eq. 2) or ``e^{μT}`` (sampled), leaving out eigenvalues at 0 (a position that
+    the velocity outputs do not see), and the pole at ``z = 0`` of the difference."""
+    from .discretize import MODELS
+
+    model = _checks.choice("model", model, MODELS)
+    T = device.sample_time
+    mu = np.linalg.eigvals(device.A)
+    scale = max(1.0, float(np.max(np.abs(mu)))) if mu.size else 1.0
+    mu = mu[np.abs(mu) > 1e-9 * scale]
+    z = (1 + mu * T / 2) / (1 - mu * T / 2) if model == "eq2" else np.exp(mu * T)
+    return np.concatenate([z, [0.0]])
+
+
+def actuator_model_ss(device: StateSpaceDevice):
+    """``(A, b, c)`` of the actuator position ``x_d`` per ``F_d`` (the integral of ``v_d``), for
+    :func:`hapticlib.model.discretize.actuator_state_space`. A feedthrough ``D`` from ``F_d`` to
+    ``v_d`` is part of the integrator state's input."""
+    Aa, Ba, Ca, _ = _augmented(device)
+    return Aa, Ba[:, 1], Ca[1]
