@@ -50,12 +50,14 @@ launch_buttons:
 
 sphinx:
   local_extensions:
-    offline_book: book/_ext   # drops sphinx_thebe's page scripts (thebe is off; see the module)
+    offline_book: book/_ext   # drops sphinx_thebe's page scripts (thebe is off; see the module); book.css
+    authoryear_bib: book/_ext # author-year labels in the reference list
   extra_extensions:
     - sphinx-mathjax-offline   # MathJax 3 served from the built book itself: no network needed
   config:
     mathjax_path: mathjax/tex-chtml.js
     bibtex_reference_style: author_year
+    bibtex_default_style: authoryear
     nb_execution_raise_on_error: true
     nb_output_stderr: warn
     html_show_copyright: false

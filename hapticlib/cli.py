@@ -11,6 +11,7 @@
     python -m hapticlib response DEVICE.toml --out RESPONSE.csv [--model ...] [--wmin 1] [--n 10000] [--json]
     python -m hapticlib simulate SCENARIO.toml --out LOG.csv [--json]
     python -m hapticlib experiments regenerate [--check] [--data DIR] [--only NAME ...]
+    python -m hapticlib fidelity [--data DIR] [--json]
 
 A device file describes a lumped-mass chain or points to a measured response (``response =
 "file.csv"``, see :mod:`hapticlib.io.responsefile`); ``design`` and ``zwidth`` work on both, on
@@ -201,6 +202,14 @@ def build_parser() -> argparse.ArgumentParser:
                      help="CSV log to write (replaced atomically: a failing run leaves an existing file as it was)")
     sim.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
 
+    fid = verbs.add_parser("fidelity", help="the paper's figures and numbers beside ours (the fidelity table)",
+                           description="Every figure and number of the paper beside this reproduction's, with the "
+                           "tolerance, a status (reproduced, partly, not reproduced; inputs of the model listed "
+                           "apart) and the reason for any gap; computed from the model and from the stored logs.")
+    fid.add_argument("--data", metavar="DIR", default=DEFAULT_DATA,
+                     help="the data folder of the book (default: data/ in the current directory)")
+    fid.add_argument("--json", action="store_true", help="print one JSON object: the rows and the counts")
+
     exp = verbs.add_parser("experiments", help="regenerate or check the simulated experiment logs in data/",
                            description="The experiments of section VI on the simulated stand-in for the HBFD "
                            "(hapticlib.experiments).")
@@ -328,9 +337,26 @@ def _precondition(poles) -> tuple[dict, str]:
                                                    f"circle (|p| = {top:.6g}): Llewellyn's criteria do not apply")
 
 
+def _fidelity(args) -> tuple[dict, str]:
+    from .report.fidelity import STATUSES, as_records, rows, summary
+
+    data = Path(args.data)
+    if not (data / "experiments").is_dir():
+        raise UsageError(f"--data {args.data!r}: no experiments folder there, expected the data/ folder of the book "
+                         "(run from the book's top folder, or give --data)")
+    table = rows(data)
+    counts = summary(table)
+    lines = [f"{r.status:15s} {r.item}: paper {r.paper}; ours {r.ours} ({r.note})" for r in table]
+    text = ("\n".join(lines) + "\n" + ", ".join(f"{counts[s]} {s}" for s in STATUSES)
+            + f"; {sum(r.kind == 'input' for r in table)} inputs of the model used as stated")
+    return {"rows": as_records(table), "counts": counts}, text
+
+
 def _run(args) -> tuple[dict, str]:
     if args.verb == "simulate":
         return _simulate(args)
+    if args.verb == "fidelity":
+        return _fidelity(args)
     from .design.admittance import design_admittance, display_poles
     from .design.couplings import MassDamperCoupling, PDController, SpringDamperCoupling
     from .design.impedance import design_impedance

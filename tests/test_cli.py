@@ -456,3 +456,16 @@ def cli_design_eq2(capsys):
 ])
 def test_bad_verify_and_model_options(capsys, argv, needle):
     assert_usage_error(*call(capsys, argv), needle)
+
+
+def test_fidelity_json_lists_every_row_and_the_counts(tmp_path):
+    root = Path(__file__).resolve().parents[1]
+    r = subprocess.run([sys.executable, "-m", "hapticlib", "fidelity", "--json"], capture_output=True, text=True, cwd=root)
+    assert r.returncode == 0, r.stderr
+    got = json.loads(r.stdout)
+    assert {"item", "paper", "ours", "tolerance", "status", "kind", "note"} <= got["rows"][0].keys()
+    assert {row["kind"] for row in got["rows"]} == {"figure", "input", "derived", "experiment"}
+    assert sum(got["counts"].values()) == sum(row["kind"] != "input" for row in got["rows"])
+    bad = subprocess.run([sys.executable, "-m", "hapticlib", "fidelity", "--data", str(tmp_path)], capture_output=True,
+                         text=True)
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1

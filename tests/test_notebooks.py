@@ -42,3 +42,28 @@ def test_every_chapter_is_in_the_table_of_contents():
     toc = (BOOK.parent / "_toc.yml").read_text()
     for path in NOTEBOOKS:
         assert f"book/{path.stem}" in toc, path.name
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_every_figure_has_a_numbered_caption_and_checks_are_out_of_view(path):
+    nb = json.loads(path.read_text())
+    for cell in nb["cells"]:
+        if cell["cell_type"] != "code":
+            continue
+        tags = cell.get("metadata", {}).get("tags", [])
+        if any("image/png" in o.get("data", {}) for o in cell.get("outputs", [])):
+            fig = cell.get("metadata", {}).get("mystnb", {}).get("figure", {})
+            assert fig.get("caption") and fig.get("name"), f"{path.name}: a figure without a caption"
+        lines = [l for l in "".join(cell["source"]).splitlines() if l.strip() and not l.strip().startswith("#")]
+        if lines and all(l.strip().startswith("assert") or l.startswith((" ", ")", "]")) for l in lines):
+            assert "remove-cell" in tags, f"{path.name}: a check-only cell in view: {lines[0][:60]!r}"
+
+
+def test_the_fidelity_table_renders_grouped_with_labels_and_links():
+    from hapticlib.report.fidelity import html_table, rows
+
+    table = rows(BOOK.parent / "data")
+    html = html_table(table)
+    assert html.count('class="group"') == 4 and html.count('class="status status-') == len(table)
+    assert 'href="experiments.html"' in html and "<th>" in html
+    assert "status-input" not in html_table(table, kinds=["figure", "derived", "experiment"])

@@ -7,9 +7,14 @@ Serves ``_build/html`` on localhost, opens every page in headless Chromium (Debi
 * a failed request, or any request that leaves localhost (the book must work offline),
 * unrendered math: TeX left as text, or a MathJax error,
 * a broken image,
-* an internal link to nowhere (a missing page or a missing anchor).
+* an internal link to nowhere (a missing page or a missing anchor),
+* a figure in a chapter without a caption,
+* a visible code cell that holds only checks (``assert`` lines: those cells are ``remove-cell``),
+* at a phone's width (390 px), content wider than the page: the page itself scrolls sideways
+  (a table or a figure must wrap, shrink or scroll inside its own box).
 
-It saves a full-page screenshot of each chapter under ``_build/screenshots``. Usage::
+It saves full-page screenshots of each chapter at 1400 px and at 390 px under
+``_build/screenshots``. Usage::
 
     python tools/check_book.py [_build/html] [--chromium /usr/bin/chromium]
 
@@ -55,6 +60,47 @@ async () => {
 
 IMAGES_CHECK = """
 () => Array.from(document.images).filter(i => !(i.complete && i.naturalWidth > 0)).map(i => i.getAttribute('src'))
+"""
+
+FIGURES_CHECK = """
+() => Array.from(document.querySelectorAll('main img, article img')).filter(i => {
+  if (i.closest('.navbar, .bd-sidebar, header, footer, .sidebar-primary-items__start')) { return false; }
+  const f = i.closest('figure');
+  return !(f && f.querySelector('figcaption') && f.querySelector('figcaption').textContent.trim().length > 0);
+}).map(i => (i.getAttribute('alt') || i.getAttribute('src') || '').slice(0, 60))
+"""
+
+ASSERT_ONLY_CHECK = """
+() => Array.from(document.querySelectorAll('div.cell div.cell_input')).filter(el => {
+  if (el.closest('details')) { return false; }
+  const lines = el.innerText.split('\\n').map(l => l.trim()).filter(l => l && !l.startsWith('#'));
+  return lines.length > 0 && lines.every(l => l.startsWith('assert') || l.startsWith(')') || l.startsWith(']'));
+}).map(el => el.innerText.trim().split('\\n')[0].slice(0, 60))
+"""
+
+OVERFLOW_CHECK = """
+() => {
+  const de = document.documentElement;
+  const width = de.clientWidth;
+  if (de.scrollWidth <= width + 1) { return []; }
+  const out = [];
+  for (const el of document.querySelectorAll('main *')) {
+    const r = el.getBoundingClientRect();
+    if (r.right > width + 1 && r.width > 0) {
+      let p = el.parentElement, clipped = false;
+      while (p && p !== document.body) {
+        const st = getComputedStyle(p);
+        if (['auto', 'scroll', 'hidden'].includes(st.overflowX) && p.getBoundingClientRect().right <= width + 1) {
+          clipped = true; break;
+        }
+        p = p.parentElement;
+      }
+      if (!clipped) { out.push(el.tagName.toLowerCase() + (el.className ? '.' + String(el.className).split(' ')[0] : '')); }
+    }
+    if (out.length >= 3) { break; }
+  }
+  return out.length ? out : ['the page'];
+}
 """
 
 LINKS = """
@@ -135,7 +181,7 @@ def main(argv=None) -> int:
     try:
         with sync_playwright() as pw:
             browser = pw.chromium.launch(executable_path=args.chromium, headless=True, args=CHROMIUM_ARGS)
-            context = browser.new_context(viewport={"width": 1280, "height": 900}, service_workers="block")
+            context = browser.new_context(viewport={"width": 1400, "height": 900}, service_workers="block")
             for rel in pages(root):
                 n_pages += 1
                 page = context.new_page()
@@ -183,8 +229,19 @@ def main(argv=None) -> int:
                     p = check_link(root, rel, href)
                     if p:
                         local.append(p)
-                if rel.parts[0] == "book" or rel.name == "index.html":
-                    page.screenshot(path=str(shots / (rel.with_suffix("").as_posix().replace("/", "_") + ".png")), full_page=True)
+                chapter = rel.parts[0] == "book" or rel.name == "index.html"
+                if chapter:
+                    for src in page.evaluate(FIGURES_CHECK):
+                        local.append(f"{rel}: a figure without a caption: {src}")
+                    for first in page.evaluate(ASSERT_ONLY_CHECK):
+                        local.append(f"{rel}: a visible code cell holds only checks: {first!r}")
+                    stem = rel.with_suffix("").as_posix().replace("/", "_")
+                    page.screenshot(path=str(shots / f"{stem}.png"), full_page=True)
+                    page.set_viewport_size({"width": 390, "height": 844})
+                    page.wait_for_timeout(300)
+                    for what in page.evaluate(OVERFLOW_CHECK):
+                        local.append(f"{rel}: at 390 px the page scrolls sideways ({what} is wider than the page)")
+                    page.screenshot(path=str(shots / f"{stem}_390px.png"), full_page=True)
                 page.close()
                 problems.extend(dict.fromkeys(local))  # each problem once
             browser.close()

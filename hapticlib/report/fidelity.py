@@ -30,7 +30,7 @@ from ..model.device import hbfd
 from ..model.discretize import discrete_twoport, frequency_grid
 from ..model.twoport import llewellyn
 
-__all__ = ["Row", "STATUSES", "KINDS", "rows", "summary", "as_records"]
+__all__ = ["Row", "STATUSES", "KINDS", "GROUPS", "rows", "summary", "as_records", "html_table", "status_label"]
 
 STATUSES = ("reproduced", "partly", "not reproduced")
 KINDS = ("figure", "input", "derived", "experiment")
@@ -252,3 +252,54 @@ def summary(table) -> dict:
 def as_records(table) -> list:
     """The rows as plain dicts (for JSON and tables)."""
     return [asdict(r) for r in table]
+
+
+#: The groups of the table, in order, with their headings.
+GROUPS = (("figure", "Figures"), ("derived", "Numbers derived from the model"),
+          ("experiment", "Simulated experiments"), ("input", "Inputs of the model (not counted)"))
+#: The chapter (page) that explains a row.
+CHAPTER_TITLES = {"impedance": "impedance display", "admittance": "admittance display", "exact": "exact loop",
+                  "experiments": "experiments", "model": "device model"}
+
+
+def _esc(text: str) -> str:
+    import html
+
+    return html.escape(str(text), quote=True)
+
+
+def status_label(status: str) -> str:
+    """An HTML label for a status (styled by the book's ``book.css``)."""
+    return f'<span class="status status-{status.replace(" ", "-")}">{_esc(status)}</span>'
+
+
+def html_table(table, *, uuid: str = "fidelity", kinds=None, columns=("item", "paper", "ours", "status", "note"),
+               link: bool = True) -> str:
+    """The rows as one HTML table grouped by kind, the status as a label, each row linked to the
+    chapter that explains it (``<chapter>.html``)."""
+    kinds = kinds or [k for k, _ in GROUPS]
+    heads = {"item": "what", "paper": "paper", "ours": "ours", "tolerance": "tolerance", "status": "status",
+             "note": "why (or why not)", "chapter": "see"}
+    cols = list(columns) + (["chapter"] if link else [])
+    out = [f'<table class="table fidelity" id="{_esc(uuid)}"><thead><tr>'
+           + "".join(f"<th>{heads[c]}</th>" for c in cols) + "</tr></thead><tbody>"]
+    for kind, title in GROUPS:
+        if kind not in kinds:
+            continue
+        group = [r for r in table if r.kind == kind]
+        if not group:
+            continue
+        out.append(f'<tr class="group"><th colspan="{len(cols)}">{_esc(title)}</th></tr>')
+        for r in group:
+            cells = []
+            for c in cols:
+                if c == "status":
+                    cells.append(status_label(r.status))
+                elif c == "chapter":
+                    name = r.chapter or ""
+                    cells.append(f'<a href="{_esc(name)}.html">{_esc(CHAPTER_TITLES.get(name, name))}</a>' if name else "")
+                else:
+                    cells.append(_esc(getattr(r, c)))
+            out.append("<tr>" + "".join(f"<td>{x}</td>" for x in cells) + "</tr>")
+    out.append("</tbody></table>")
+    return "".join(out)

@@ -57,7 +57,12 @@ def legend_below(ax_or_fig, ncol: int = 2, **kw):
     import matplotlib.figure
 
     if isinstance(ax_or_fig, matplotlib.figure.Figure):
-        return ax_or_fig.legend(loc="outside lower center", ncol=ncol, frameon=False, **kw)
+        seen = {}
+        for ax in ax_or_fig.axes:  # one entry per label, from whichever panel has it first
+            for h, lab in zip(*ax.get_legend_handles_labels()):
+                seen.setdefault(lab, h)
+        return ax_or_fig.legend(list(seen.values()), list(seen), loc="outside lower center", ncol=ncol, frameon=False,
+                                **kw)
     return ax_or_fig.legend(loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=ncol, frameon=False, **kw)
 
 # Line styles the paper names for Fig. 5–7: a shaded solid bound, the theoretical coupling
