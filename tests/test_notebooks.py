@@ -54,8 +54,8 @@ def test_every_figure_has_a_numbered_caption_and_checks_are_out_of_view(path):
         if any("image/png" in o.get("data", {}) for o in cell.get("outputs", [])):
             fig = cell.get("metadata", {}).get("mystnb", {}).get("figure", {})
             assert fig.get("caption") and fig.get("name"), f"{path.name}: a figure without a caption"
-        lines = [l for l in "".join(cell["source"]).splitlines() if l.strip() and not l.strip().startswith("#")]
-        if lines and all(l.strip().startswith("assert") or l.startswith((" ", ")", "]")) for l in lines):
+        lines = [ln for ln in "".join(cell["source"]).splitlines() if ln.strip() and not ln.strip().startswith("#")]
+        if lines and all(ln.strip().startswith("assert") or ln.startswith((" ", ")", "]")) for ln in lines):
             assert "remove-cell" in tags, f"{path.name}: a check-only cell in view: {lines[0][:60]!r}"
 
 
