@@ -313,6 +313,31 @@ def _verified(v, what="this coupling") -> tuple[dict, str]:
                  f"{v.environment}{wall}); see 'python -m hapticlib verify'")
 
 
+_FIGURES = (("k_max", "N/m", ".5g"), ("b_min", "N*s/m", ".4g"), ("m_min", "kg", ".4g"))
+
+
+def _figures(f) -> dict:
+    """The Z-width figures for ``--json``: each value and its relative rounding uncertainty."""
+    out = {}
+    for name, _, _ in _FIGURES:
+        u = f.uncertainty(name)
+        out[name] = getattr(f, name)
+        out[f"{name}_uncertainty"] = u if math.isfinite(u) else None  # null: not even the size is known
+    return out
+
+
+def _figures_text(f) -> str:
+    """One line of Z-width figures; a figure whose rounding error reaches its printed digits
+    says so (``+-`` and the relative error, or that not even its size is known)."""
+    parts = []
+    for name, unit, fmt in _FIGURES:
+        u = f.uncertainty(name)
+        note = "" if u <= 1e-4 else (f" (+-{u:.2g} relative)" if math.isfinite(u) else
+                                      f" (not resolved: +-{getattr(f, name + '_error'):.2g} {unit})")
+        parts.append(f"{name} = {format(getattr(f, name), fmt)} {unit}{note}")
+    return ", ".join(parts) + f" (at {f.w0:g} rad/s)"
+
+
 def _uncertain(u: float) -> str:
     """The design's rounding uncertainty, when it reaches the printed digits."""
     return f" (known to +-{u:.2%} only: the bound cancels at low frequency on this grid)" if u > 1e-6 else ""
@@ -417,12 +442,11 @@ def _run(args) -> tuple[dict, str]:
         coupling = SpringDamperCoupling(args.kc, args.bc)
         rep = impedance_report(device, coupling, args.wmin, args.n, model=args.model)
         f = rep.figures
-        out = {"unconditionally_stable": rep.unconditionally_stable, "k_max": f.k_max, "b_min": f.b_min,
-               "m_min": f.m_min, "kc": args.kc, "bc": args.bc, **common}
+        out = {"unconditionally_stable": rep.unconditionally_stable, **_figures(f), "kc": args.kc, "bc": args.bc,
+               **common}
         text = (f"{device.name}: impedance display, k_c = {args.kc:g} N/m, b_c = {args.bc:g} N*s/m\n"
                 f"unconditionally stable (eq. 8, {common['model']}): {'yes' if rep.unconditionally_stable else 'no'}\n"
-                f"k_max = {f.k_max:.5g} N/m, b_min = {f.b_min:.4g} N*s/m, m_min = {f.m_min:.4g} kg "
-                f"(at {f.w0:g} rad/s)")
+                + _figures_text(f))
         pre, warn_p = _precondition(_poles(twoport_poles, device, args.model))
         checked, warn = _verified(_check(device, "impedance", coupling))
     else:
@@ -430,13 +454,12 @@ def _run(args) -> tuple[dict, str]:
         coupling = MassDamperCoupling(args.mc, args.bc)
         rep = admittance_report(device, pd, coupling, args.wmin, args.n, model=args.model)
         f = rep.figures
-        out = {"unconditionally_stable": rep.unconditionally_stable, "k_max": f.k_max, "b_min": f.b_min,
-               "m_min": f.m_min, "kp": args.kp, "kd": args.kd, "mc": args.mc, "bc": args.bc, **common}
+        out = {"unconditionally_stable": rep.unconditionally_stable, **_figures(f), "kp": args.kp, "kd": args.kd,
+               "mc": args.mc, "bc": args.bc, **common}
         text = (f"{device.name}: admittance display, k_p = {args.kp:g} N/m, k_d = {args.kd:g} N*s/m, "
                 f"m_c = {args.mc:g} kg, b_c = {args.bc:g} N*s/m\n"
                 f"unconditionally stable (eq. 20, {common['model']}): {'yes' if rep.unconditionally_stable else 'no'}\n"
-                f"k_max = {f.k_max:.5g} N/m, b_min = {f.b_min:.4g} N*s/m, m_min = {f.m_min:.4g} kg "
-                f"(at {f.w0:g} rad/s)")
+                + _figures_text(f))
         pre, warn_p = _precondition(_poles(display_poles, device, pd, args.model))
         checked, warn = _verified(_check(device, "admittance", coupling, pd))
     return {**out, **pre, **checked}, text + warn_p + warn

@@ -2,8 +2,10 @@
 traceback; every defect of the reliability review as a regression test, a fuzz test of the two
 file parsers, and kills during a write."""
 
+import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -104,6 +106,49 @@ def test_a_design_at_a_very_low_wmin_is_right_or_refused():
             design_impedance(d, 100.0, wmin=wmin)
     with pytest.raises(ValueError, match="wmin"):
         design_admittance(d, PD, 50.0, wmin=1e-4)
+
+
+def test_the_rectangular_integrator_keeps_its_real_part_at_low_frequency():
+    """``T z/(z - 1)`` of eqs. (4), (16), (30): ``z - 1`` from ``exp(j w T)`` loses its real part
+    (exactly ``T/2``) below ``wT ~ 1e-8``; the library's form does not."""
+    from hapticlib.design.couplings import MassDamperCoupling, SpringDamperCoupling, rectangular_integrator
+
+    T = 1e-3
+    w = np.array([1e-6, 1e-3, 1.0, 100.0, 3000.0])
+    got = rectangular_integrator(w, T)
+    assert np.all(got.real == 0.5 * T)
+    z = np.exp(1j * w * T)
+    assert np.allclose(got[2:], (T * z / (z - 1.0))[2:], rtol=1e-12)      # the same function where z - 1 is exact
+    assert abs((T * z / (z - 1.0))[0].real / (0.5 * T) - 1) > 1e-3         # the naive form at 1e-6 rad/s
+    assert SpringDamperCoupling(0.0, 2.0).impedance(w, T) == pytest.approx(np.full(w.size, 2.0))
+    assert np.all(MassDamperCoupling(8.0, 400.0).admittance(w, T).real == 1 / 400.0 + 0.5 * T / 8.0)
+
+
+def test_zwidth_figures_at_a_very_low_wmin_are_right_and_carry_their_error():
+    """The admittance display's free-motion damping falls like ``w^2`` (it was 2.5 % off at
+    1e-6 rad/s before the coupling's real part was computed without cancellation); every
+    figure carries an error bound that holds it."""
+    from hapticlib.design.couplings import MassDamperCoupling
+    from hapticlib.design.zwidth import admittance_report
+
+    d, c = hbfd(), MassDamperCoupling(8.0, 400.0)
+    f = {w: admittance_report(d, PD, c, wmin=w).figures for w in (1e-2, 1e-4, 1e-6)}
+    law = f[1e-2].b_min / 1e-2 ** 2
+    for w in (1e-4, 1e-6):
+        assert abs(f[w].b_min - law * w ** 2) <= f[w].b_min_error + f[1e-2].b_min_error * (w / 1e-2) ** 2 + 1e-6 * law * w ** 2
+        assert 0 < f[w].uncertainty("b_min") < 1e-2
+        assert f[w].m_min == pytest.approx(f[1e-2].m_min, rel=1e-6) and f[w].m_min > 0
+    assert f[1e-6].uncertainty("k_max") > f[1e-4].uncertainty("k_max") > 0   # G11 cancels as w falls
+
+
+def test_the_command_line_prints_a_zwidth_figure_with_its_error_where_it_reaches_the_digits():
+    args = ["zwidth", "admittance", HBFD, "--kp", "50e3", "--kd", "100", "--mc", "8", "--bc", "400"]
+    status, out, err = cli(*args, "--wmin", "1e-6")
+    assert status == 0 and re.search(r"k_max = 24545 N/m \(\+-0\.01\d relative\)", out), out
+    assert "b_min = 1.632e-13 N*s/m (+-0.00026 relative)" in out
+    status, out, _ = cli(*args, "--wmin", "1", "--json")
+    got = json.loads(out)
+    assert status == 0 and 0 < got["b_min_uncertainty"] < 1e-6 and 0 < got["k_max_uncertainty"] < 1e-6
 
 
 @pytest.mark.parametrize("wmin", ["1e-4", "1e-6"])

@@ -37,7 +37,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _checks
-from ..model.discretize import z_of
 
 __all__ = [
     "SpringDamperCoupling",
@@ -80,8 +79,7 @@ class SpringDamperCoupling:
 
     def impedance(self, w, sample_time: float) -> np.ndarray:
         """``Z_ci(z) = b_c + k_c T z/(z - 1)`` at ``z = exp(j w T)``, eq. (4); shape ``(nw,)``."""
-        z = z_of(w, sample_time)
-        return self.b_c + self.k_c * sample_time * z / (z - 1.0)
+        return self.b_c + self.k_c * rectangular_integrator(w, sample_time)
 
     def filter_coefficients(self, sample_time: float):
         """``(num, den)`` of ``Z_ci`` in powers of ``z^{-1}``: ``(b_c + k_c T - b_c z^-1)/(1 - z^-1)``."""
@@ -110,8 +108,7 @@ class MassDamperCoupling:
 
     def admittance(self, w, sample_time: float) -> np.ndarray:
         """``Y_cA(z) = 1/b_c + T z / (m_c (z - 1))``, eq. (16) with ``s -> (z-1)/(Tz)``."""
-        z = z_of(w, sample_time)
-        return 1.0 / self.b_c + sample_time * z / (self.m_c * (z - 1.0))
+        return 1.0 / self.b_c + rectangular_integrator(w, sample_time) / self.m_c
 
     def impedance(self, w, sample_time: float) -> np.ndarray:
         """``Z_cA(z) = 1 / Y_cA(z)``, shape ``(nw,)``."""
@@ -149,6 +146,14 @@ class PDController:
 # ----------------------------------------------------------------------------------------------
 # The real part of a coupling against its gain (the design in closed form, eqs. 9 and 21)
 # ----------------------------------------------------------------------------------------------
+
+
+def rectangular_integrator(w, sample_time: float) -> np.ndarray:
+    """``T z/(z - 1)`` at ``z = exp(j w T)`` (eqs. 4, 16, 30), as ``T/2 - j (T/2) cot(wT/2)``:
+    ``z - 1`` itself loses its real part below ``wT ~ 1e-8``, this form loses nothing."""
+    T = _checks.number("sample_time", sample_time, "s", positive=True)
+    w = _checks.frequencies("w", w)
+    return 0.5 * T - 1j * half_cot(w, T)
 
 
 def half_cot(w, T):

@@ -2,7 +2,15 @@
 
 What the ``zwidth`` command prints: the Llewellyn verdict of the haptic interface (eq. 7 or
 19) on the grid, and the impedance range read at the lowest grid frequency (eqs. 11–12 and
-23–24, Fig. 6).
+23–24, Fig. 6), each figure with its rounding error.
+
+At low frequency the impedance range cancels as the bounds do: ``Re Z_min`` of the admittance
+display falls like ``w^2`` while ``|Z_min|`` falls like ``w``, so far below 1 rad/s the damping
+felt in free motion is a small difference of large terms. :func:`zwidth_errors` bounds, to
+first order, what the entries' relative accuracy (``ENTRY_RTOL`` for a computed two-port, a
+measured response's stated accuracy) and the arithmetic of eqs. (11)–(12) and (23)–(24) can
+move each figure; the reports carry it, and the command line prints it where it reaches the
+printed digits.
 """
 
 from __future__ import annotations
@@ -14,13 +22,14 @@ import numpy as np
 
 from ..model.device import Device
 from ..model.discretize import device_grid, discrete_twoport
+from ..model.measured import entry_accuracy
 from ..model.twoport import llewellyn
 from .admittance import admittance_interface, admittance_zwidth, display_G
 from .couplings import MassDamperCoupling, PDController, SpringDamperCoupling
 from .impedance import impedance_interface, impedance_zwidth, kc_limits
 
-__all__ = ["ZWidthFigures", "zwidth_figures", "ImpedanceReport", "impedance_report", "AdmittanceReport",
-           "admittance_report"]
+__all__ = ["ZWidthFigures", "zwidth_figures", "zwidth_errors", "ImpedanceReport", "impedance_report",
+           "AdmittanceReport", "admittance_report"]
 
 
 @dataclass(frozen=True)
@@ -29,20 +38,72 @@ class ZWidthFigures:
 
     ``k_max = w0 |Z_max(w0)|`` (N/m): the stiffness of a rigid virtual object as felt;
     ``b_min = Re Z_min(w0)`` (N·s/m) and ``m_min = Im Z_min(w0) / w0`` (kg): the damping and
-    inertia felt in free motion.
+    inertia felt in free motion. ``*_error``: each figure's absolute rounding error bound
+    (:func:`zwidth_errors`; 0 when not computed).
     """
 
     w0: float
     k_max: float
     b_min: float
     m_min: float
+    k_max_error: float = 0.0
+    b_min_error: float = 0.0
+    m_min_error: float = 0.0
+
+    def uncertainty(self, name: str) -> float:
+        """Relative error of figure ``name`` (``"k_max"``, ``"b_min"`` or ``"m_min"``):
+        ``inf`` where the error reaches the figure's own size."""
+        value, err = abs(getattr(self, name)), getattr(self, f"{name}_error")
+        return 0.0 if err == 0.0 else (err / value if err < value else float("inf"))
 
 
-def zwidth_figures(w, Z_min, Z_max) -> ZWidthFigures:
-    """:class:`ZWidthFigures` from the impedance range on the grid ``w`` (first point)."""
+def zwidth_figures(w, Z_min, Z_max, errors=None) -> ZWidthFigures:
+    """:class:`ZWidthFigures` from the impedance range on the grid ``w`` (first point);
+    ``errors`` = ``(dZ_min, dZ_max)``, absolute error bounds of the two on the grid."""
     w0 = float(np.asarray(w)[0])
     zmin0, zmax0 = complex(np.asarray(Z_min)[0]), complex(np.asarray(Z_max)[0])
-    return ZWidthFigures(w0=w0, k_max=w0 * abs(zmax0), b_min=zmin0.real, m_min=zmin0.imag / w0)
+    if errors is None:
+        return ZWidthFigures(w0=w0, k_max=w0 * abs(zmax0), b_min=zmin0.real, m_min=zmin0.imag / w0)
+    dmin, dmax = (float(np.asarray(e)[0]) for e in errors)
+    return ZWidthFigures(w0=w0, k_max=w0 * abs(zmax0), b_min=zmin0.real, m_min=zmin0.imag / w0,
+                         k_max_error=w0 * dmax, b_min_error=dmin, m_min_error=dmin / w0)
+
+
+def zwidth_errors(P, E, X, rtol: float):
+    """First-order absolute error bounds of the two forms of the impedance range.
+
+    Both displays read their range as ``1/p11`` and ``q/(p11 q - p12 p21)`` with
+    ``q = p22 + X`` (impedance display: ``P = Y``, ``X = 1/Z_c``, eqs. 11–12; admittance
+    display: ``P = G``, ``X = Z_cA``, eqs. 23–24).
+
+    Parameters
+    ----------
+    P : ndarray, shape (nw, 2, 2)
+    E : ndarray, shape (nw, 2, 2)
+        Absolute error of each entry's real and imaginary part.
+    X : ndarray, shape (nw,)
+        The coupling's term, computed to ``rtol``.
+    rtol : float
+        Relative accuracy of the arithmetic and of ``X``.
+
+    Returns
+    -------
+    d_inv, d_ratio : ndarray, shape (nw,)
+        Error bounds of ``1/p11`` and of ``q/(p11 q - p12 p21)``.
+    """
+    P, X = np.asarray(P, dtype=complex), np.asarray(X, dtype=complex)
+    dP = 2.0 * np.asarray(E, dtype=float) + rtol * np.abs(P)  # |error| of each entry (re and im)
+    p11, p12, p21 = P[..., 0, 0], P[..., 0, 1], P[..., 1, 0]
+    q = P[..., 1, 1] + X
+    dq = dP[..., 1, 1] + rtol * (np.abs(X) + np.abs(q))
+    D = p11 * q - p12 * p21
+    dD = (dP[..., 0, 0] * np.abs(q) + np.abs(p11) * dq + dP[..., 0, 1] * np.abs(p21) + dP[..., 1, 0] * np.abs(p12)
+          + 2.0 * rtol * (np.abs(p11 * q) + np.abs(p12 * p21)))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        aD, a11 = np.abs(D), np.abs(p11)
+        d_inv = np.where(a11 > dP[..., 0, 0], dP[..., 0, 0] / (a11 * (a11 - dP[..., 0, 0])), np.inf) + rtol / a11
+        d_ratio = np.where(aD > dD, (dq * aD + np.abs(q) * dD) / (aD * (aD - dD)), np.inf) + rtol * np.abs(q) / aD
+    return d_inv, d_ratio
 
 
 @dataclass(frozen=True)
@@ -65,11 +126,14 @@ def impedance_report(device: Device, coupling: SpringDamperCoupling, wmin: float
     Zc = coupling.impedance(w, device.sample_time)
     res = llewellyn(impedance_interface(Y, Zc))
     slack = kc_limits(Y, w, device.sample_time, coupling.b_c) - coupling.k_c
+    rtol = entry_accuracy(device)
+    with np.errstate(divide="ignore"):
+        d_min, d_max = zwidth_errors(Y, rtol * np.abs(Y), 1.0 / Zc, rtol)  # Z_min = 1/Y11, Z_max the ratio
     return ImpedanceReport(
         coupling=coupling,
         unconditionally_stable=bool(res.all),
         worst_margin_w=float(w[int(np.argmin(slack))]),
-        figures=zwidth_figures(w, *impedance_zwidth(Y, Zc)),
+        figures=zwidth_figures(w, *impedance_zwidth(Y, Zc), errors=(d_min, d_max)),
         wmin=float(wmin),
         n=int(w.size),
     )
@@ -93,14 +157,15 @@ def admittance_report(
 ) -> AdmittanceReport:
     """Llewellyn verdict of eq. (19) on the grid and the Z-width figures (eqs. 23, 24)."""
     w = device_grid(device, wmin, n)
-    G = display_G(device, controller, w, model=model)
+    G, err = display_G(device, controller, w, model=model, with_error=True)
     ZcA = coupling.impedance(w, device.sample_time)
     res = llewellyn(admittance_interface(G, ZcA))
+    d_max, d_min = zwidth_errors(G, err, ZcA, entry_accuracy(device))  # Z_max = 1/G11, Z_min the ratio
     return AdmittanceReport(
         controller=controller,
         coupling=coupling,
         unconditionally_stable=bool(res.all),
-        figures=zwidth_figures(w, *admittance_zwidth(G, ZcA)),
+        figures=zwidth_figures(w, *admittance_zwidth(G, ZcA), errors=(d_min, d_max)),
         wmin=float(wmin),
         n=int(w.size),
     )
