@@ -7,6 +7,7 @@ runs; every bad input exits 2 with one stderr line that names the key, and leave
 around it as they were.
 """
 
+import dataclasses
 import json
 import math
 import os
@@ -77,13 +78,21 @@ def runs():
     return out
 
 
+def same_verdict(a, b):
+    """Field by field, NaN equal to NaN (Python 3.13's dataclass ``==`` compares fields with ``==``,
+    so a verdict with a NaN growth rate no longer equals itself)."""
+    fa, fb = dataclasses.astuple(a), dataclasses.astuple(b)
+    return all(x == y or (isinstance(x, float) and isinstance(y, float) and math.isnan(x) and math.isnan(y))
+               for x, y in zip(fa, fb, strict=True))
+
+
 @pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
 def test_example_runs_with_the_readme_verdict(runs, path):
     s, result, verdict = runs[path.name]
     assert isinstance(s, Scenario) and s.source == str(path) and s.name
     assert result.log.shape == (1, s.setup.n_steps, 16)
     assert np.all(np.isfinite(result.log))
-    assert verdict == stability_verdict(result, after=s.verdict_after, window=s.verdict_window)[0]
+    assert same_verdict(verdict, stability_verdict(result, after=s.verdict_after, window=s.verdict_window)[0])
     assert ("stable" if verdict.stable else "unstable") == readme_verdicts()[path.name]
 
 
@@ -519,4 +528,4 @@ def test_scenario_runs_like_simulate():
     result, verdict = s.run()
     ref = simulate(s.setup, s.gains, progress=False)
     np.testing.assert_array_equal(result.log, ref.log)
-    assert verdict == stability_verdict(ref, after=s.verdict_after, window=s.verdict_window)[0]
+    assert same_verdict(verdict, stability_verdict(ref, after=s.verdict_after, window=s.verdict_window)[0])
