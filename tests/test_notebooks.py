@@ -67,3 +67,39 @@ def test_the_fidelity_table_renders_grouped_with_labels_and_links():
     assert html.count('class="group"') == 4 and html.count('class="status status-') == len(table)
     assert 'href="experiments.html"' in html and "<th>" in html
     assert "status-input" not in html_table(table, kinds=["figure", "derived", "experiment"])
+
+
+CHAPTERS = [p for p in NOTEBOOKS if p.stem not in ("intro", "environment")]
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_code_fits_the_page_and_asserts_stay_out_of_view(path):
+    """Code lines of at most 88 characters; an ``assert`` only in a cell whose input the
+    reader never sees (``remove-cell`` or ``remove-input``); no text tables."""
+    nb = json.loads(path.read_text())
+    for i, cell in enumerate(nb["cells"]):
+        if cell["cell_type"] != "code":
+            continue
+        src = "".join(cell["source"])
+        tags = cell.get("metadata", {}).get("tags", [])
+        long = [ln for ln in src.splitlines() if len(ln) > 88]
+        assert not long, f"{path.name} cell {i}: a code line of {len(long[0])} characters"
+        if re.search(r"^\s*assert\b", src, re.M):
+            assert {"remove-cell", "remove-input"} & set(tags), f"{path.name} cell {i}: an assert in view"
+        assert "to_string(" not in src, f"{path.name} cell {i}: a table printed as text"
+
+
+@pytest.mark.parametrize("path", CHAPTERS, ids=lambda p: p.name)
+def test_each_chapter_opens_with_its_key_result(path):
+    nb = json.loads(path.read_text())
+    first = "".join(nb["cells"][0]["source"])
+    assert first.startswith("# ") and "{admonition} Key result" in first.split("\n## ")[0]
+
+
+@pytest.mark.parametrize("stem, folds", [("admittance", 2), ("experiments", 2)])
+def test_digressions_are_folded(stem, folds):
+    """The eq. (27) readings and the low-frequency analysis (admittance chapter), the sweep
+    protocol and the account of what changed (experiments chapter) sit in dropdowns."""
+    text = "".join("".join(c["source"]) for c in json.loads((BOOK / f"{stem}.ipynb").read_text())["cells"]
+                   if c["cell_type"] == "markdown")
+    assert text.count(":class: dropdown") >= folds
