@@ -5,33 +5,11 @@ Kept only for that comparison; :mod:`hapticlib.sim.kernel` is the package's loop
 takes a :class:`hapticlib.sim.kernel.Params` and returns the log as ``(nb, N, 16)``.
 """
 
-import math
-
 import numpy as np
 from numba import njit
 
 from hapticlib.sim.environment import penalty_step, project_out
-
-
-@njit(cache=True)
-def _quant(x, q):
-    if q > 0:
-        return q * math.floor(x / q + 0.5)
-    return x
-
-
-@njit(cache=True)
-def _interp(t, times, pos, axis):
-    n = times.shape[0]
-    if t < times[0]:
-        return pos[0, axis], 0.0
-    for i in range(n - 1):
-        if t < times[i + 1]:
-            dt = times[i + 1] - times[i]
-            s = (t - times[i]) / dt
-            v = (pos[i + 1, axis] - pos[i, axis]) / dt
-            return pos[i, axis] + s * (pos[i + 1, axis] - pos[i, axis]), v
-    return pos[n - 1, axis], 0.0
+from hapticlib.sim.kernel import _interp, _quant  # the helpers did not change
 
 
 @njit(cache=True)
@@ -194,7 +172,6 @@ def _kernel(k0, k1, T, n_sub, Ad, Bd, t_release, display, environment, gains, kp
 
 def run_old(P, gains, nb, N, z0):
     """Run the old kernel over ``N`` samples from the state ``z0 (nb, 2, 2n)`` at rest."""
-    n = z0.shape[2] // 2
     z = z0.copy()
     xenc_prev = np.zeros((nb, 2))
     xe = np.zeros((nb, 2))

@@ -13,7 +13,7 @@ Baseline, in the same process: the device's continuous state-space model built w
 outputs ``(v_h, -v_d)`` and the position outputs ``(x_h, -x_d)``, their discrete frequency
 responses on the same grid, eq. (2) assembled from them (human column from the velocity
 system, actuator column from the position system times ``(z - 1)/(T z)``), and then the same
-bound and minimum (:func:`hapticlib.displays.kc_limits`).
+bound and minimum (:func:`hapticlib.design.impedance.kc_limits`).
 
 Times are the best of several ``timeit`` repeats. Exit status 0, or 1 if the two routes
 disagree on ``k_c`` by more than 1e-6 relative.

@@ -51,10 +51,10 @@ def _show(value) -> str:
 
 
 def number(name: str, value, unit: str = "", *, positive: bool = False, nonnegative: bool = False,
-           at_most: float | None = None, below: float | None = None, finite: bool = True) -> float:
+           finite: bool = True) -> float:
     """``value`` as a float, checked.
 
-    ``positive`` (``> 0``), ``nonnegative`` (``>= 0``), ``at_most`` (``<=``), ``below`` (``<``).
+    ``positive`` (``> 0``), ``nonnegative`` (``>= 0``).
     A ``bool``, a string or any non-real is a :class:`TypeError`; NaN, infinity (unless
     ``finite=False``) and a value out of range a :class:`ValueError`.
     """
@@ -70,10 +70,6 @@ def number(name: str, value, unit: str = "", *, positive: bool = False, nonnegat
         raise ValueError(f"{name} must be positive{_unit(unit)}, got {_show(value)}")
     if nonnegative and not x >= 0:
         raise ValueError(f"{name} must be non-negative{_unit(unit)}, got {_show(value)}")
-    if at_most is not None and not x <= at_most:
-        raise ValueError(f"{name} must be at most {at_most:g}{_unit(unit)}, got {_show(value)}")
-    if below is not None and not x < below:
-        raise ValueError(f"{name} must be below {below:.6g}{_unit(unit)}, got {_show(value)}")
     return x
 
 

@@ -99,6 +99,26 @@ def _common(p: argparse.ArgumentParser, grid: bool = True) -> None:
     p.add_argument("--n", type=_count, default=10_000, help="number of grid points (default 10000)")
 
 
+#: The gain options of the verbs: unit, whether 0 is allowed, help.
+_GAINS = {
+    "kc": ("N/m", True, "coupling stiffness k_c in N/m"),
+    "bc": ("N*s/m", True, "coupling damping b_c in N*s/m"),
+    "kp": ("N/m", True, "PD proportional gain k_p in N/m"),
+    "kd": ("N*s/m", True, "PD derivative gain k_d in N*s/m"),
+    "mc": ("kg", False, "coupling mass m_c in kg"),
+    "ratio": ("1/s", False, "b_c / m_c in 1/s (the paper's couplings have 50)"),
+}
+
+
+def _gains(p: argparse.ArgumentParser, *names: str, series: bool = False) -> None:
+    """The required gain options ``names`` (:data:`_GAINS`); with ``series`` the coupling is the
+    admittance display's series mass-damper, whose ``b_c`` may not be 0."""
+    for name in names:
+        unit, zero, text = _GAINS[name]
+        zero = zero and not (series and name == "bc")
+        p.add_argument(f"--{name}", type=_number(f"--{name}", unit, allow_zero=zero), required=True, help=text)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="python -m hapticlib",
@@ -121,17 +141,13 @@ def build_parser() -> argparse.ArgumentParser:
                            description="Impedance display: the largest coupling stiffness k_c (N/m) for "
                            "which eq. (9) holds at every grid frequency, for the given damping b_c.")
     _common(di)
-    di.add_argument("--bc", type=_number("--bc", "N*s/m", allow_zero=True), required=True,
-                    help="coupling damping b_c in N*s/m")
+    _gains(di, "bc")
     da = dkinds.add_parser("admittance", help="smallest m_c (kg) along b_c/m_c = ratio (1/s), eq. (21)",
                            description="Admittance display: with the PD loop k_p, k_d (eq. 30), the smallest "
                            "coupling mass m_c (kg), with b_c = ratio * m_c, for which eq. (21) holds at every "
                            "grid frequency.")
     _common(da)
-    da.add_argument("--kp", type=_number("--kp", "N/m", allow_zero=True), required=True, help="PD proportional gain k_p in N/m")
-    da.add_argument("--kd", type=_number("--kd", "N*s/m", allow_zero=True), required=True, help="PD derivative gain k_d in N*s/m")
-    da.add_argument("--ratio", type=_number("--ratio", "1/s", allow_zero=False), required=True,
-                    help="b_c / m_c in 1/s (the paper's couplings have 50)")
+    _gains(da, "kp", "kd", "ratio")
 
     zw = verbs.add_parser("zwidth", help="stability verdict and impedance range of a coupling",
                           description="Check a coupling for unconditional stability (Llewellyn, eq. 1) and "
@@ -142,16 +158,12 @@ def build_parser() -> argparse.ArgumentParser:
     zi = zkinds.add_parser("impedance", help="spring-damper coupling k_c, b_c (eqs. 7, 11, 12)",
                            description="Impedance display with the coupling k_c, b_c of eq. (4).")
     _common(zi)
-    zi.add_argument("--kc", type=_number("--kc", "N/m", allow_zero=True), required=True, help="coupling stiffness k_c in N/m")
-    zi.add_argument("--bc", type=_number("--bc", "N*s/m", allow_zero=True), required=True, help="coupling damping b_c in N*s/m")
+    _gains(zi, "kc", "bc")
     za = zkinds.add_parser("admittance", help="PD loop k_p, k_d and mass-damper coupling m_c, b_c (eqs. 19, 23, 24)",
                            description="Admittance display with the PD loop k_p, k_d (eq. 30) and the series "
                            "coupling m_c, b_c of eq. (16).")
     _common(za)
-    za.add_argument("--kp", type=_number("--kp", "N/m", allow_zero=True), required=True, help="PD proportional gain k_p in N/m")
-    za.add_argument("--kd", type=_number("--kd", "N*s/m", allow_zero=True), required=True, help="PD derivative gain k_d in N*s/m")
-    za.add_argument("--mc", type=_number("--mc", "kg", allow_zero=False), required=True, help="coupling mass m_c in kg")
-    za.add_argument("--bc", type=_number("--bc", "N*s/m", allow_zero=False), required=True, help="coupling damping b_c in N*s/m")
+    _gains(za, "kp", "kd", "mc", "bc", series=True)
 
     ver = verbs.add_parser("verify", help="check a coupling in the exact sampled loop against passive terminations",
                            description="Search a family of passive terminations (human grasps m_H (kg), b_H (N*s/m), "
@@ -164,17 +176,13 @@ def build_parser() -> argparse.ArgumentParser:
     vi = vkinds.add_parser("impedance", help="spring-damper coupling k_c, b_c", description="Impedance display with "
                            "the coupling k_c (N/m), b_c (N*s/m) of eq. (4).")
     _common(vi, grid=False)
-    vi.add_argument("--kc", type=_number("--kc", "N/m", allow_zero=True), required=True, help="coupling stiffness k_c in N/m")
-    vi.add_argument("--bc", type=_number("--bc", "N*s/m", allow_zero=True), required=True, help="coupling damping b_c in N*s/m")
+    _gains(vi, "kc", "bc")
     vi.add_argument("--delay", action="store_true", help="with the one-sample implementation delay")
     va = vkinds.add_parser("admittance", help="PD loop k_p, k_d and mass-damper coupling m_c, b_c",
                            description="Admittance display with the PD loop k_p (N/m), k_d (N*s/m) of eq. (30) and "
                            "the coupling m_c (kg), b_c (N*s/m) of eq. (16).")
     _common(va, grid=False)
-    va.add_argument("--kp", type=_number("--kp", "N/m", allow_zero=True), required=True, help="PD proportional gain k_p in N/m")
-    va.add_argument("--kd", type=_number("--kd", "N*s/m", allow_zero=True), required=True, help="PD derivative gain k_d in N*s/m")
-    va.add_argument("--mc", type=_number("--mc", "kg", allow_zero=False), required=True, help="coupling mass m_c in kg")
-    va.add_argument("--bc", type=_number("--bc", "N*s/m", allow_zero=False), required=True, help="coupling damping b_c in N*s/m")
+    _gains(va, "kp", "kd", "mc", "bc", series=True)
     va.add_argument("--delay", action="store_true", help="with the one-sample implementation delay")
 
     rsp = verbs.add_parser("response", help="write a device's discrete two-port response as a CSV",
@@ -191,7 +199,7 @@ def build_parser() -> argparse.ArgumentParser:
                            "scenario file (device file, display and environment, coupling gains k_c (N/m) and b_c "
                            "(N*s/m) or m_c (kg) and b_c, PD loop k_p (N/m), k_d (N*s/m), human grasp and hand "
                            "set-point waypoints [t (s), x (m), y (m)], scene; see data/scenarios/ and "
-                           "hapticlib.scenario). Writes the log as CSV, one row a sample: t_s, then per channel "
+                           "hapticlib.io.scenario). Writes the log as CSV, one row a sample: t_s, then per channel "
                            "and axis positions in m, velocities in m/s, forces in N (the column names carry the "
                            "units). Prints the stability verdict, from the growth rate (1/s) of the handle's "
                            "oscillation after the event (growing or sustained: unstable; decaying or at the "
@@ -212,7 +220,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     exp = verbs.add_parser("experiments", help="regenerate or check the simulated experiment logs in data/",
                            description="The experiments of section VI on the simulated stand-in for the HBFD "
-                           "(hapticlib.experiments).")
+                           "(hapticlib.report.experiments).")
     ekinds = exp.add_subparsers(dest="action", metavar="ACTION", parser_class=_Parser)
     ekinds.required = True
     reg = ekinds.add_parser("regenerate", help="rewrite every log (or --check them) from code",
@@ -236,18 +244,13 @@ def _simulate(args) -> tuple[dict, str]:
 
     scenario = load_scenario(args.scenario)
     out = args.out
-    if out == "" or os.path.isdir(out):
-        raise UsageError(f"--out {out!r}: is a directory or empty, expected the path of a CSV file")
-    parent = os.path.dirname(os.path.abspath(out))
-    if not os.path.isdir(parent):
-        raise UsageError(f"--out {out!r}: no such directory {parent!r}")
-    for what, read in (("the scenario file", args.scenario), ("the scenario's device file", scenario.device_file)):
-        if read and os.path.exists(out) and os.path.exists(read) and os.path.samefile(out, read):
-            raise UsageError(f"--out {out!r} is {what}, which this run reads; choose another file")
     try:
-        check_writable(out, "log")  # a FIFO, a device, an unwritable folder: refused before the run
+        check_writable(out, "log")  # empty, a folder, a FIFO, a device, an unwritable folder: before the run
     except ValueError as exc:
         raise UsageError(f"--out {out!r}: {exc}") from None
+    for what, read in (("the scenario file", scenario.source), ("the scenario's device file", scenario.device_file)):
+        if read in scenario.files() and os.path.exists(out) and os.path.samefile(out, read):
+            raise UsageError(f"--out {out!r} is {what}, which this run reads; choose another file")
     s = scenario.setup
     result, v = scenario.run(progress=None)
     write_log_csv(result, out)

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["Tolerance", "Relative", "Absolute", "Between", "AtLeast", "Stated", "ALL", "INPUTS", "RESULTS"]
+__all__ = ["Tolerance", "Relative", "Absolute", "Between", "AtLeast", "Stated", "ALL"]
 
 
 class Tolerance:
@@ -190,5 +190,3 @@ LOW_ZMIN_BAND = Stated("band where the impedance display has the lower |Z_min|, 
                        why="the crossing must reach the band's upper end; 'partly' if it is above 10 rad/s")
 
 ALL = {k: v for k, v in globals().items() if isinstance(v, Stated)}
-INPUTS = {k: v for k, v in ALL.items() if v.is_input}
-RESULTS = {k: v for k, v in ALL.items() if not v.is_input}

@@ -1,8 +1,8 @@
 """A slow, plain-Python reference of one architecture of the simulator.
 
 Impedance display, constraint (god-object) environment, eq. (6), built from the step-by-step
-coupling object of :mod:`hapticlib.couplings` and numpy: the compiled kernel of
-:mod:`hapticlib.simulator` must reproduce it. Used by the tests and as the baseline of
+coupling object of :mod:`hapticlib.design.couplings` and numpy: the compiled kernel of
+:mod:`hapticlib.sim.kernel` must reproduce it. Used by the tests and as the baseline of
 ``benchmarks/bench_simulator.py``.
 """
 

@@ -1,4 +1,4 @@
-"""Tests for hapticlib.devicefile: TOML device files."""
+"""Tests for hapticlib.io.devicefile: TOML device files."""
 
 from pathlib import Path
 

@@ -1,4 +1,4 @@
-"""Scenario files (hapticlib.scenario) and ``python -m hapticlib simulate``.
+"""Scenario files (hapticlib.io.scenario) and ``python -m hapticlib simulate``.
 
 The example scenarios in data/scenarios/ load, run and give the verdicts their README states;
 the worst-case files describe exactly the setups of tests/test_simulator.py; the CLI writes a

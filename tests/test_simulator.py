@@ -247,7 +247,7 @@ def test_bad_gains():
 
 
 def test_kernel_reproduces_the_python_coupling_objects():
-    # The compiled loop runs the arithmetic of hapticlib.couplings: a plain-Python loop built
+    # The compiled loop runs the arithmetic of hapticlib.design.couplings: a plain-Python loop built
     # on ImpedanceCouplingImplementation gives the same trajectory.
     from reference_loop import reference_run
 

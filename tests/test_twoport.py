@@ -1,4 +1,4 @@
-"""Tests for hapticlib.twoport: immittance conversions, Llewellyn (eq. 1), scattering, mu."""
+"""Tests for hapticlib.model.twoport: immittance conversions, Llewellyn (eq. 1), scattering, mu."""
 
 import itertools
 

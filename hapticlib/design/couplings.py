@@ -272,10 +272,6 @@ class HybridCouplingImplementation(_Stateful):
     def __init__(self, coupling: SpringDamperCoupling, sample_time: float):
         super().__init__(coupling, sample_time, SpringDamperCoupling)
 
-    def deflection_rate(self, F_e):
-        """``Δv_k`` that the coupling takes under a force ``F_e`` this sample (no state change)."""
-        return hybrid_form_step(self.state, F_e, self.coupling.k_c, self.coupling.b_c, self.T)[1]
-
     def step(self, v_d, F_e):
         self.state, dv = hybrid_form_step(self.state, F_e, self.coupling.k_c, self.coupling.b_c, self.T)
         return F_e, v_d - dv
@@ -307,10 +303,6 @@ class AlternateHybridCouplingImplementation(_Stateful):
 
     def __init__(self, coupling: MassDamperCoupling, sample_time: float):
         super().__init__(coupling, sample_time, MassDamperCoupling)
-
-    def force_difference(self, v_e):
-        """``ΔF_k = F_meas - F_e`` that moves the coupling at ``v_e`` this sample (no state change)."""
-        return alternate_hybrid_form_step(self.state, v_e, self.coupling.m_c, self.coupling.b_c, self.T)[1]
 
     def step(self, F_meas, v_e):
         self.state, dF = alternate_hybrid_form_step(self.state, v_e, self.coupling.m_c, self.coupling.b_c, self.T)

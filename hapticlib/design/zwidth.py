@@ -26,7 +26,7 @@ from ..model.measured import entry_accuracy
 from ..model.twoport import llewellyn
 from .admittance import admittance_interface, admittance_zwidth, display_G
 from .couplings import MassDamperCoupling, PDController, SpringDamperCoupling
-from .impedance import impedance_interface, impedance_zwidth, kc_limits
+from .impedance import impedance_interface, impedance_zwidth
 
 __all__ = ["ZWidthFigures", "zwidth_figures", "zwidth_errors", "ImpedanceReport", "impedance_report",
            "AdmittanceReport", "admittance_report"]
@@ -62,9 +62,7 @@ def zwidth_figures(w, Z_min, Z_max, errors=None) -> ZWidthFigures:
     ``errors`` = ``(dZ_min, dZ_max)``, absolute error bounds of the two on the grid."""
     w0 = float(np.asarray(w)[0])
     zmin0, zmax0 = complex(np.asarray(Z_min)[0]), complex(np.asarray(Z_max)[0])
-    if errors is None:
-        return ZWidthFigures(w0=w0, k_max=w0 * abs(zmax0), b_min=zmin0.real, m_min=zmin0.imag / w0)
-    dmin, dmax = (float(np.asarray(e)[0]) for e in errors)
+    dmin, dmax = (0.0, 0.0) if errors is None else (float(np.asarray(e)[0]) for e in errors)
     return ZWidthFigures(w0=w0, k_max=w0 * abs(zmax0), b_min=zmin0.real, m_min=zmin0.imag / w0,
                          k_max_error=w0 * dmax, b_min_error=dmin, m_min_error=dmin / w0)
 
@@ -112,7 +110,6 @@ class ImpedanceReport:
 
     coupling: SpringDamperCoupling
     unconditionally_stable: bool
-    worst_margin_w: float
     figures: ZWidthFigures
     wmin: float
     n: int
@@ -125,14 +122,11 @@ def impedance_report(device: Device, coupling: SpringDamperCoupling, wmin: float
     Y = discrete_twoport(device, w, measured_force=False, model=model)[0]
     Zc = coupling.impedance(w, device.sample_time)
     res = llewellyn(impedance_interface(Y, Zc))
-    slack = kc_limits(Y, w, device.sample_time, coupling.b_c) - coupling.k_c
     rtol = entry_accuracy(device)
-    with np.errstate(divide="ignore"):
-        d_min, d_max = zwidth_errors(Y, rtol * np.abs(Y), 1.0 / Zc, rtol)  # Z_min = 1/Y11, Z_max the ratio
+    d_min, d_max = zwidth_errors(Y, rtol * np.abs(Y), 1.0 / Zc, rtol)  # Z_min = 1/Y11, Z_max the ratio
     return ImpedanceReport(
         coupling=coupling,
         unconditionally_stable=bool(res.all),
-        worst_margin_w=float(w[int(np.argmin(slack))]),
         figures=zwidth_figures(w, *impedance_zwidth(Y, Zc), errors=(d_min, d_max)),
         wmin=float(wmin),
         n=int(w.size),

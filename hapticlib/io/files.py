@@ -25,7 +25,6 @@ def read_text_file(source, kind: str, max_bytes: int = MAX_BYTES) -> str:
 
     ``kind`` names the file in the messages ("device file", "scenario file").
     """
-    MAX_BYTES = max_bytes  # noqa: N806 -- the limit of this call
     source = os.fspath(source)
     try:
         st = os.stat(source)
@@ -37,15 +36,15 @@ def read_text_file(source, kind: str, max_bytes: int = MAX_BYTES) -> str:
         raise ValueError(f"{source}: is a directory, expected a {kind}")
     if not stat.S_ISREG(st.st_mode):
         raise ValueError(f"{source}: is not a regular file (a FIFO, socket or device), expected a {kind}")
-    if st.st_size > MAX_BYTES:
-        raise ValueError(f"{source}: {kind} is {st.st_size} bytes, more than the {MAX_BYTES} a {kind} may have")
+    if st.st_size > max_bytes:
+        raise ValueError(f"{source}: {kind} is {st.st_size} bytes, more than the {max_bytes} a {kind} may have")
     try:
         with open(source, "rb") as fh:
-            raw = fh.read(MAX_BYTES + 1)
+            raw = fh.read(max_bytes + 1)
     except OSError as exc:
         raise ValueError(f"{source}: cannot read {kind} ({exc.strerror or exc})") from None
-    if len(raw) > MAX_BYTES:
-        raise ValueError(f"{source}: {kind} is more than the {MAX_BYTES} bytes a {kind} may have")
+    if len(raw) > max_bytes:
+        raise ValueError(f"{source}: {kind} is more than the {max_bytes} bytes a {kind} may have")
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError as exc:

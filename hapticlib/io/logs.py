@@ -24,6 +24,7 @@ import json
 import os
 import re
 import signal
+import stat
 import threading
 from pathlib import Path
 
@@ -31,7 +32,7 @@ import numpy as np
 
 from .. import _checks
 
-__all__ = ["FLOAT_FORMAT", "write_csv", "read_csv", "sha256", "write_json", "json_bytes", "csv_bytes", "atomic_write",
+__all__ = ["FLOAT_FORMAT", "write_csv", "read_csv", "sha256", "json_bytes", "csv_bytes", "atomic_write",
            "Terminated", "terminating_signals", "check_writable"]
 
 FLOAT_FORMAT = "%.6e"
@@ -163,8 +164,6 @@ def check_writable(path, what: str = "file") -> Path:
             st = os.stat(path)
         except OSError as exc:
             raise ValueError(f"{shown}: cannot use as the {what} ({exc.strerror or exc})") from None
-        import stat
-
         if stat.S_ISDIR(st.st_mode):
             raise ValueError(f"{shown}: is a directory, expected the path of a {what}")
         if not stat.S_ISREG(st.st_mode):
@@ -226,13 +225,6 @@ def write_csv(path, columns, rows) -> str:
 def json_bytes(obj) -> bytes:
     """Deterministic JSON: sorted keys, two-space indent, trailing newline."""
     return (json.dumps(obj, indent=2, sort_keys=True, allow_nan=False) + "\n").encode("utf-8")
-
-
-def write_json(path, obj) -> str:
-    """Write deterministic JSON atomically; returns its sha256."""
-    data = json_bytes(obj)
-    atomic_write(path, data)
-    return sha256(data)
 
 
 def read_csv(path):

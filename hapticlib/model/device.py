@@ -14,7 +14,7 @@ Equation of motion, eq. (25),
 
 with positions ``x`` positive in one common direction: the human force ``F_h`` acts on the
 handle, the actuator force ``F_d`` acts on the last mass with a minus sign, so that both
-ports follow the paper's immittance convention (see :mod:`hapticlib.twoport`).
+ports follow the paper's immittance convention (see :mod:`hapticlib.model.twoport`).
 
 Outputs, eq. (26) and (27):
 

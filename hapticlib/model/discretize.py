@@ -386,23 +386,29 @@ def output_rows(device: Device, cx=None, cv=None) -> np.ndarray:
 
 
 def zoh_response(device: Device, w, C, column: int = 1) -> np.ndarray:
-    """Exact zero-order-hold responses ``C (zI - Φ)^{-1} Γ`` of the chain at ``z = e^{jwT}``.
-
-    ``Φ = e^{AT}``, ``Γ = \\int_0^T e^{At} dt\\, b`` for the input ``column`` of
+    """Exact zero-order-hold responses ``C (zI - Φ)^{-1} Γ`` of the chain at ``z = e^{jwT}``
+    (:func:`zoh_columns`) for the input ``column`` of
     :func:`~hapticlib.model.device.input_matrix` (1: ``F_d``, the held actuator force; 0:
-    ``F_h``). Evaluated through the eigenvalues ``μ_k`` of ``A``: with ``A = V diag(μ) V^{-1}``,
-    the response is ``Σ_k (C V)_k (V^{-1} b)_k φ_k / (z - e^{μ_k T})`` with
-    ``φ_k = (e^{μ_k T} - 1)/μ_k`` and ``z - e^{μ_k T} = (z - 1) - expm1(μ_k T)``, which keeps its
-    digits at low frequency. Where ``A`` is defective or nearly so (no ground damper: a double
-    rigid-body pole), ``(zI - Φ)^{-1} Γ`` is solved directly instead. Returns ``(nout, nw)``.
-    """
+    ``F_h``). Returns ``(nout, nw)``."""
     from ..model.device import input_matrix, state_matrix
 
     T = device.sample_time
     w = _checks.frequencies("w", w, T)
     C = _checks.array("C", C, dtype=float)
-    A = state_matrix(device)
-    b = input_matrix(device)[:, column]
+    return zoh_columns(state_matrix(device), input_matrix(device)[:, column], C, T, w)
+
+
+def zoh_columns(A, b, C, T: float, w, d=None) -> np.ndarray:
+    """Exact zero-order-hold responses ``C (zI - Φ)^{-1} Γ (+ d)`` of ``dx/dt = A x + b u``
+    at ``z = e^{jwT}``, ``(nout, nw)``.
+
+    ``Φ = e^{AT}``, ``Γ = \int_0^T e^{At} dt\, b``. Evaluated through the eigenvalues ``μ_k``
+    of ``A``: with ``A = V diag(μ) V^{-1}``, the response is
+    ``Σ_k (C V)_k (V^{-1} b)_k φ_k / (z - e^{μ_k T})`` with ``φ_k = (e^{μ_k T} - 1)/μ_k`` and
+    ``z - e^{μ_k T} = (z - 1) - expm1(μ_k T)``, which keeps its digits at low frequency. Where
+    ``A`` is defective or nearly so (a chain without a ground damper: a double rigid-body
+    pole), ``(zI - Φ)^{-1} Γ`` is solved directly instead.
+    """
     m = A.shape[0]
     mu, V = np.linalg.eig(A)
     cond = np.linalg.cond(V)
@@ -416,18 +422,20 @@ def zoh_response(device: Device, w, C, column: int = 1) -> np.ndarray:
         phi = np.where(small, T, em1 / np.where(small, 1.0, mu))
         R = (C @ V) * (Vi_b * phi)[None, :]  # (nout, m)
         den = zm1[None, :] - em1[:, None]  # (m, nw)
-        return R @ (1.0 / den)
-    from .expm import expm
+        out = R @ (1.0 / den)
+    else:
+        from .expm import expm
 
-    big = np.zeros((m + 1, m + 1))
-    big[:m, :m] = A * T
-    big[:m, m] = b * T
-    E = expm(big)
-    Phi, Gam = E[:m, :m], E[:m, m]
-    z = zm1 + 1.0
-    M = z[:, None, None] * np.eye(m) - Phi
-    X = np.linalg.solve(M, np.broadcast_to(Gam.astype(complex), (w.size, m))[..., None])[..., 0]
-    return (X @ C.T).T
+        big = np.zeros((m + 1, m + 1))
+        big[:m, :m] = A * T
+        big[:m, m] = b * T
+        E = expm(big)
+        Phi, Gam = E[:m, :m], E[:m, m]
+        z = zm1 + 1.0
+        M = z[:, None, None] * np.eye(m) - Phi
+        X = np.linalg.solve(M, np.broadcast_to(Gam.astype(complex), (w.size, m))[..., None])[..., 0]
+        out = (X @ C.T).T
+    return out if d is None else out + np.asarray(d)[:, None]
 
 
 #: Frequencies per block: small blocks stay in the cache and reuse memory.

@@ -82,8 +82,8 @@ class MeasuredDevice:
         from .twoport import ENTRY_RTOL
 
         acc = ENTRY_RTOL if self.accuracy is None else _checks.number("accuracy", self.accuracy, positive=True)
-        if acc > 1e-3:
-            raise ValueError(f"accuracy must be at most 1e-3 (relative error of the entries), got {acc!r}: the bounds "
+        if acc > _checks.MAX_RTOL:
+            raise ValueError(f"accuracy must be at most {_checks.MAX_RTOL:g} (relative error of the entries), got {acc!r}: the bounds "
                              "of eqs. (9) and (21) cannot be resolved from a response that coarse")
         object.__setattr__(self, "accuracy", max(float(acc), ENTRY_RTOL))
 

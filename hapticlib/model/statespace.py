@@ -81,10 +81,6 @@ class StateSpaceDevice:
         """Whether the model has the load-cell output ``F_meas``."""
         return self.C.shape[0] == 3
 
-    @property
-    def n_states(self) -> int:
-        return self.A.shape[0]
-
 
 def from_system(system, sample_time: float, name: str = "state-space device") -> StateSpaceDevice:
     """A :class:`StateSpaceDevice` from a continuous ``control.StateSpace`` (or any object with
@@ -119,17 +115,8 @@ def from_chain(device, measured_force: bool = True, element: int = 0, sign: floa
                             device.sample_time, device.name)
 
 
-def _modal(A):
-    """``(mu, V, Vinv)`` if ``A`` is diagonalizable with a well-conditioned basis, else ``None``."""
-    mu, V = np.linalg.eig(A)
-    cond = np.linalg.cond(V)
-    if not (np.isfinite(cond) and cond < 1e8):
-        return None
-    return mu, V, np.linalg.inv(V)
-
-
-def continuous_response(device: StateSpaceDevice, s, *, divide_by_s: bool = False) -> np.ndarray:
-    """``C (sI - A)^{-1} B + D`` (or that divided by ``s``) at the complex frequencies ``s``,
+def continuous_response(device: StateSpaceDevice, s) -> np.ndarray:
+    """``C (sI - A)^{-1} B + D`` at the complex frequencies ``s``,
     shape ``(ns, p, 2)``, by solving ``(sI - A) X = B`` at each ``s`` (a sum over modes loses
     the small off-diagonal responses near the Nyquist frequency)."""
     s = np.asarray(s, dtype=complex)
@@ -137,7 +124,7 @@ def continuous_response(device: StateSpaceDevice, s, *, divide_by_s: bool = Fals
     m = A.shape[0]
     M = s[:, None, None] * np.eye(m) - A
     H = C @ np.linalg.solve(M, np.broadcast_to(B.astype(complex), (s.size, m, 2))) + D
-    return H / s[:, None, None] if divide_by_s else H
+    return H
 
 
 def _position_row(device: StateSpaceDevice):
@@ -176,36 +163,10 @@ def _augmented(device: StateSpaceDevice):
     return Aa, Ba, np.array(rows), np.array(drows)
 
 
-def _zoh_column(A, b, C, d, T, w) -> np.ndarray:
-    """Exact zero-order-hold responses ``C (zI - Φ)^{-1} Γ + d`` at ``z = e^{jwT}``, ``(p, nw)``."""
-    from .expm import expm
-
-    m = A.shape[0]
-    theta = w * T
-    zm1 = 2j * np.sin(0.5 * theta) * np.exp(0.5j * theta)  # z - 1, without cancellation
-    md = _modal(A)
-    if md is not None:
-        mu, V, Vi = md
-        muT = mu * T
-        em1 = np.expm1(muT)
-        small = np.abs(muT) < 1e-12
-        phi = np.where(small, T, em1 / np.where(small, 1.0, mu))
-        R = (C @ V) * ((Vi @ b) * phi)[None, :]
-        return R @ (1.0 / (zm1[None, :] - em1[:, None])) + d[:, None]
-    big = np.zeros((m + 1, m + 1))
-    big[:m, :m] = A * T
-    big[:m, m] = b * T
-    E = expm(big)
-    Phi, Gam = E[:m, :m], E[:m, m]
-    M = (zm1 + 1.0)[:, None, None] * np.eye(m) - Phi
-    X = np.linalg.solve(M, np.broadcast_to(Gam.astype(complex), (w.size, m))[..., None])[..., 0]
-    return (X @ C.T).T + d[:, None]
-
-
 def discrete_twoport_ss(device: StateSpaceDevice, w, *, measured_force: bool = True, model: str = "eq2"):
     """``(Y, Fm)`` of a state-space device on the grid ``w`` (see the module docstring and
     :func:`hapticlib.model.discretize.discrete_twoport`)."""
-    from .discretize import MODELS, backward_difference, tustin_s
+    from .discretize import MODELS, backward_difference, tustin_s, zoh_columns
 
     _checks.instance("device", device, StateSpaceDevice)
     model = _checks.choice("model", model, MODELS)
@@ -217,24 +178,26 @@ def discrete_twoport_ss(device: StateSpaceDevice, w, *, measured_force: bool = T
     s = tustin_s(w, T)
     bd = backward_difference(w, T)
     H = continuous_response(device, s)  # (nw, p, 2)
-    Hs = continuous_response(device, s, divide_by_s=True)
     Y = np.empty((w.size, 2, 2), dtype=complex)
+    Fm = np.empty((w.size, 2), dtype=complex) if measured_force else None
     Y[:, 0, 0] = H[:, 0, 0]
-    Y[:, 1, 0] = -bd * Hs[:, 1, 0] if model == "sampled" else -H[:, 1, 0]
-    Y[:, 0, 1] = bd * Hs[:, 0, 1]
-    Y[:, 1, 1] = -bd * Hs[:, 1, 1]
-    Fm = None
     if measured_force:
-        Fm = np.empty((w.size, 2), dtype=complex)
         Fm[:, 0] = H[:, 2, 0]
-        Fm[:, 1] = bd * Hs[:, 2, 1]
-    if model == "sampled":
+    if model == "sampled":  # the F_d column by exact ZOH; v_d the first difference of x_d
+        Y[:, 1, 0] = -bd * (H[:, 1, 0] / s)
         Aa, Ba, Ca, Da = _augmented(device)
-        G = _zoh_column(Aa, Ba[:, 1], Ca, Da[:, 1], T, w)
+        G = zoh_columns(Aa, Ba[:, 1], Ca, T, w, Da[:, 1])
         Y[:, 0, 1] = G[0]
         Y[:, 1, 1] = -bd * G[1]
         if measured_force:
             Fm[:, 1] = G[2]
+        return Y, Fm
+    Hs = H[:, :, 1] / s[:, None]  # the F_d column of eq. (2): Y(s)/s by Tustin, times (z-1)/(Tz)
+    Y[:, 1, 0] = -H[:, 1, 0]
+    Y[:, 0, 1] = bd * Hs[:, 0]
+    Y[:, 1, 1] = -bd * Hs[:, 1]
+    if measured_force:
+        Fm[:, 1] = bd * Hs[:, 2]
     return Y, Fm
 
 

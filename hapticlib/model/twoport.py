@@ -372,9 +372,7 @@ def p22_bound_interval(P, err=None, rtol: float = ENTRY_RTOL):
     lo, hi : ndarray of float, shape ``P.shape[:-2]``
     """
     A = _as_twoport(P)
-    rtol = _checks.number("rtol", rtol, positive=True)
-    if rtol > 1e-3:
-        raise ValueError(f"rtol must be in (0, 1e-3], got {rtol!r}")
+    rtol = _checks.rtol("rtol", rtol)
     E = rtol * np.abs(A) if err is None else _checks.array("err", err, shape=(2, 2), dtype=float)
     if E.shape != A.shape:
         raise ValueError(f"err must have the shape of P, {A.shape}, got {E.shape}")
@@ -382,8 +380,9 @@ def p22_bound_interval(P, err=None, rtol: float = ENTRY_RTOL):
     a2, b2 = np.real(A[..., 1, 0]), np.imag(A[..., 1, 0])
     e1, e2 = E[..., 0, 1], E[..., 1, 0]
     x, y = a1 * a2 - b1 * b2, a1 * b2 + b1 * a2          # p12 p21
-    ex = e1 * (np.abs(a2) + np.abs(b2)) + e2 * (np.abs(a1) + np.abs(b1)) + rtol * (np.abs(a1 * a2) + np.abs(b1 * b2))
-    ey = e1 * (np.abs(a2) + np.abs(b2)) + e2 * (np.abs(a1) + np.abs(b1)) + rtol * (np.abs(a1 * b2) + np.abs(b1 * a2))
+    e_in = e1 * (np.abs(a2) + np.abs(b2)) + e2 * (np.abs(a1) + np.abs(b1))  # from the entries' errors
+    ex = e_in + rtol * (np.abs(a1 * a2) + np.abs(b1 * b2))
+    ey = e_in + rtol * (np.abs(a1 * b2) + np.abs(b1 * a2))
     # |z| + Re z grows with Re z and with |Im z|
     num_lo, num_hi = _num(x - ex, np.maximum(np.abs(y) - ey, 0.0)), _num(x + ex, np.abs(y) + ey)
     re11, re22 = np.real(A[..., 0, 0]), np.real(A[..., 1, 1])
@@ -440,11 +439,9 @@ def scattering(P, form: str = "Z", z0: float = 1.0) -> np.ndarray:
         If `z0` is not a positive finite real number, `P` has the wrong shape, the Z form
         does not exist, or ``Z + z0 I`` is singular at some frequency.
     """
-    if np.iscomplexobj(z0) or np.ndim(z0) != 0:
-        raise TypeError(f"z0 must be a positive finite real number, got {z0!r}")
     z0 = _checks.number("z0", z0, "N·s/m", positive=True)
     Z = convert(P, form, "Z")
-    eye = np.eye(2) * float(z0)
+    eye = np.eye(2) * z0
     inv, bad = _invert(Z + eye)
     if np.any(bad):
         raise ValueError(f"Z + z0*I is singular at index {_first_index(bad)}")

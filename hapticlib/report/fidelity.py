@@ -26,7 +26,6 @@ from ..design.couplings import MassDamperCoupling, PDController, SpringDamperCou
 from ..design.impedance import design_impedance, impedance_interface, impedance_zwidth
 from ..design.zwidth import zwidth_figures
 from ..io.logs import read_csv
-from ..model.device import hbfd
 from ..model.discretize import discrete_twoport, frequency_grid
 from ..model.twoport import llewellyn
 
@@ -84,13 +83,12 @@ def _input(stated: paper.Stated, ours: str, ok: bool, note: str = "input of the 
 
 
 def rows(data_dir) -> list:
-    """Compute every row. ``data_dir`` is the book's ``data/`` folder (for the simulated logs)."""
-    from ..sim.simulator import simulate
-    from ..sim.verdict import stability_verdict
-    from .experiments import admittance_worst_case
+    """Compute every row. ``data_dir`` is the book's ``data/`` folder: its device file of the
+    HBFD (checked against the paper's inputs) and the simulated logs."""
+    from ..io.devicefile import load_device
 
     data = Path(data_dir)
-    nominal = hbfd()
+    nominal = load_device(data / "devices" / "hbfd.toml")
     T = nominal.sample_time
     w = frequency_grid(T, 1.0, 10_000)
     Y, Fm = discrete_twoport(nominal, w)
@@ -194,9 +192,13 @@ def rows(data_dir) -> list:
                  "(lightest off this ratio)", "derived", "admittance"))
     R.append(Row("(31 kg, 1550) 'just exceeds' the bound", "meets (21)", f"meets (21): {ok_a1}", "qualitative",
                  _status(ok_a1), "Fig. 7", "derived", "admittance"))
-    held = [stability_verdict(simulate(admittance_worst_case(env), [paper.MC1.value, paper.BC1_ADMITTANCE.value],
-                                       progress=False), after=0.5)[0].stable
-            for env in ("penalty", "constraint")]
+    held = []  # the (31 kg, 1550) row of the stored worst-case sweeps
+    for env in ("penalty", "constraint"):
+        m, stable = _sweep(data, f"admittance_sweep_{env}")
+        i = int(np.argmin(abs(m - paper.MC1.value)))
+        if m[i] != paper.MC1.value:
+            raise AssertionError(f"admittance_sweep_{env}: no m_c = {paper.MC1.value:g} kg row")
+        held.append(bool(stable[i]))
     R.append(Row("(31 kg, 1550) implemented: stable in the worst case, both environments", "stable",
                  f"stable in simulation: {held[0]} / {held[1]}", "qualitative", _status(all(held)),
                  "simulated stand-in", "experiment", "experiments"))

@@ -119,7 +119,7 @@ def manifest(built, data_dir) -> bytes:
         data = readme.read_bytes()
         files.append({"path": "README.md", "sha256": sha256(data), "bytes": len(data), "produced_by": "written by hand"})
     return json_bytes({"description": "Every file under data/: inputs written by hand and the simulated stand-in logs "
-                       "of the paper's section VI experiments (hapticlib/experiments.py, book/experiments.ipynb)",
+                       "of the paper's section VI experiments (hapticlib/report/experiments.py, book/experiments.ipynb)",
                        "files": sorted(files, key=lambda f: f["path"])})
 
 

@@ -10,8 +10,8 @@ Each trial's arithmetic is the same in every path, so the results do not depend 
 batch, the blocking or the number of threads.
 
 The coupling step rules are those of :mod:`hapticlib.design.couplings`, compiled here as they
-are; the log columns come from :data:`hapticlib.sim.simulator.CHANNELS` through
-:data:`COLUMN` (channel ``c`` of axis ``a`` is column ``2 c + a``).
+are; the log columns are :data:`CHANNEL_NAMES` (which :data:`hapticlib.sim.simulator.CHANNELS`
+describes, with units) through :data:`COLUMN` (channel ``c`` of axis ``a`` is column ``2 c + a``).
 """
 
 from __future__ import annotations
@@ -34,7 +34,6 @@ ENVIRONMENTS = ("penalty", "constraint")
 CHANNEL_NAMES = ("x_h", "x_d", "v_d", "F_meas", "F_d", "x_e", "f_w", "x_sp")
 #: First log column of each channel (x axis; the y axis is the next column).
 COLUMN = {name: 2 * i for i, name in enumerate(CHANNEL_NAMES)}
-N_COLUMNS = 2 * len(CHANNEL_NAMES)
 _X_H, _X_D, _V_D, _F_MEAS = COLUMN["x_h"], COLUMN["x_d"], COLUMN["v_d"], COLUMN["F_meas"]
 _F_D, _X_E, _F_W, _X_SP = COLUMN["F_d"], COLUMN["x_e"], COLUMN["f_w"], COLUMN["x_sp"]
 

@@ -19,11 +19,11 @@ This is the stand-in for the paper's experiments (section VI). Per sample ``k`` 
    admittance    admittance         alternate hybrid form (18), god-object O_e
    ============  =================  ==============================================
 
-   The coupling updates are the step rules of :mod:`hapticlib.couplings` (the same
+   The coupling updates are the step rules of :mod:`hapticlib.design.couplings` (the same
    arithmetic, compiled); with a penalty environment the coupling and the walls are solved
-   together for the sample (:func:`hapticlib.environment.penalty_step`), with a constraint
+   together for the sample (:func:`hapticlib.sim.environment.penalty_step`), with a constraint
    environment ``O_e``'s velocity is integrated by backward Euler with the coupling force and
-   then projected out of the objects (:func:`hapticlib.environment.project_out`).
+   then projected out of the objects (:func:`hapticlib.sim.environment.project_out`).
    The admittance display closes the PD loop of eq. (30) on the commanded velocity:
    ``F_d = k_p e_x + k_d (v_d - v_com)``, ``e_x,k = e_x,k-1 + T (v_d - v_com)``.
 3. **Implementation delay** (``delay=True``): section VI's one-sample delay of a sequential
@@ -188,7 +188,7 @@ class Setup:
         object.__setattr__(self, "start", _checks.pair("start", self.start, "m"))
         steps = self.duration / self.device.sample_time
         if not steps < 2**53:
-            raise ValueError(f"duration must be at most a few million samples, got {self.duration!r} s "
+            raise ValueError(f"duration must be below 2**53 samples, got {self.duration!r} s "
                              f"({steps:.3g} samples at T = {self.device.sample_time:g} s)")
 
     @property

@@ -75,8 +75,6 @@ class Verdict:
         Peak-to-peak oscillation over the last ``window`` seconds, m.
     threshold : float
         ``counts`` encoder counts, m.
-    early : float
-        Peak-to-peak oscillation in the first ``window`` seconds after the event, m.
     """
 
     stable: bool
@@ -85,7 +83,6 @@ class Verdict:
     oscillation_free: bool
     amplitude: float
     threshold: float
-    early: float
 
 
 def _detrend(x: np.ndarray, kernel: np.ndarray) -> np.ndarray:
@@ -118,7 +115,7 @@ def stability_verdict(result: Result, *, after: float = 0.0, window: float = 0.5
     after : float
         The event (s): the oscillation is judged after it.
     window : float
-        Seconds of the tuning criterion's window (and of ``early``).
+        Seconds of the tuning criterion's window.
     counts : float
         The tuning criterion's threshold in encoder counts.
     quantization : float
@@ -168,14 +165,13 @@ def stability_verdict(result: Result, *, after: float = 0.0, window: float = 0.5
 
     k0 = max(k_after, pad)
     late = p2p(N - pad - nwin, N - pad)
-    early = p2p(k0, min(k0 + nwin, N - pad))
     starts = np.arange(k0 + nenv, N - pad - nenv + 1, nenv)
     env = np.stack([p2p(a, a + nenv) for a in starts], axis=-1)  # (nb, nwindows)
     t_env = (starts + nenv / 2) * T
     out = []
     for b in range(env.shape[0]):
         if diverged[b]:
-            out.append(Verdict(False, math.inf, "diverged", False, float(late[b]), thr, float(early[b])))
+            out.append(Verdict(False, math.inf, "diverged", False, float(late[b]), thr))
             continue
         e = env[b]
         half = slice(len(e) // 2, None)
@@ -192,6 +188,5 @@ def stability_verdict(result: Result, *, after: float = 0.0, window: float = 0.5
             stable, reason = True, "decaying"
         else:
             stable, reason = False, "sustained"
-        out.append(Verdict(stable, sigma, reason, bool(stable and late[b] <= thr), float(late[b]), thr,
-                           float(early[b])))
+        out.append(Verdict(stable, sigma, reason, bool(stable and late[b] <= thr), float(late[b]), thr))
     return out
