@@ -181,6 +181,8 @@ BC1_ADMITTANCE = Stated("b_c1 of the admittance coupling", 1550.0, "N·s/m", "se
 MC2 = Stated("experimental m_c2, smallest stable in the worst case", 8.0, "kg", "section VI, Fig. 7", SIM, SIM,
              why="a simulated stand-in against a hand-tuned experiment")
 BC2_ADMITTANCE = Stated("experimental b_c2 of the admittance coupling", 400.0, "N·s/m", "section VI, Fig. 7")
+#: 1/s: b_c/m_c of both of the paper's admittance couplings (1550/31 = 400/8 = 50), derived.
+ADMITTANCE_RATIO = BC1_ADMITTANCE.value / MC1.value
 B_FREE_ADMITTANCE = Stated("free-motion damping of the admittance display, '~0'", 0.0, "N·s/m", "section VI",
                            Absolute(0.5), why="'~0 N·s/m'")
 M_FREE_ADMITTANCE = Stated("free-motion inertia of the admittance display, '~8 kg'", 8.0, "kg", "section VI",

@@ -205,7 +205,7 @@ def test_admittance_design_paper_numbers():
     d = hbfd()
     assert stable_admittance(d, paper.MC1.value, paper.BC1_ADMITTANCE.value)     # (m_c1, b_c1) meets (21)
     assert not stable_admittance(d, paper.MC2.value, paper.BC2_ADMITTANCE.value)  # the experimental pair does not
-    r = design_admittance(d, PD, paper.BC1_ADMITTANCE.value / paper.MC1.value)
+    r = design_admittance(d, PD, paper.ADMITTANCE_RATIO)
     assert r.mc_min <= paper.MC1.value and paper.MC1.status(r.mc_min) == "partly"  # a 14 % gap, see the chapter
 
 

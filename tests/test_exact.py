@@ -30,6 +30,7 @@ from hapticlib.model.expm import expm
 from hapticlib.sim.exact import (
     DEFAULT_FAMILY,
     Family,
+    gil_critical_stiffness,
     loop_matrices,
     loop_radius,
     pinned_loop_radius,
@@ -44,21 +45,18 @@ DAMPED = [hbfd(), hbfd(ground_damping=1.2),
 
 
 def gil(m, b, T=T):
-    """Gil et al. (2004), no delay: K_cr = (b/T) g (1 - e^-g) / (1 - e^-g - g e^-g), g = b T / m."""
-    g = b * T / m
-    return (b / T) * g * (1 - np.exp(-g)) / (1 - np.exp(-g) - g * np.exp(-g))
+    return gil_critical_stiffness(m, b, T)
 
 
 def gil_delayed(m, b, T=T):
-    """One sample of delay: the ZOH loop z (z - 1)(z - d) + k (al z + be) = 0 (k = K/(b a), a = b/m,
-    d = e^{-aT}, al = aT - 1 + d, be = 1 - d - aT d). Jury's binding condition
-    1 - a0^2 > a1 - a0 a2 is a quadratic in k: k < (-P + sqrt(P^2 + 4 be^2 (1 - d))) / (2 be^2),
-    P = al + be (1 + d)."""
-    a = b / m
-    d = np.exp(-a * T)
-    al, be = a * T - 1 + d, 1 - d - a * T * d
-    P = al + be * (1 + d)
-    return b * a * (-P + np.sqrt(P * P + 4 * be * be * (1 - d))) / (2 * be * be)
+    return gil_critical_stiffness(m, b, T, delay=True)
+
+
+def test_the_closed_forms_meet_diolaiti_for_small_bT_over_m():
+    """Gil et al.'s forms tend to 2b/(T + 2 t_d) (Diolaiti et al., 2006) as bT/m -> 0."""
+    m, b = 100.0, 0.1
+    assert gil(m, b) == pytest.approx(2 * b / T, rel=1e-5)
+    assert gil_delayed(m, b) == pytest.approx(2 * b / (3 * T), rel=1e-5)
 
 
 def boundary(f, lo, hi, n=80):

@@ -402,7 +402,7 @@ def zoh_columns(A, b, C, T: float, w, d=None) -> np.ndarray:
     """Exact zero-order-hold responses ``C (zI - Φ)^{-1} Γ (+ d)`` of ``dx/dt = A x + b u``
     at ``z = e^{jwT}``, ``(nout, nw)``.
 
-    ``Φ = e^{AT}``, ``Γ = \int_0^T e^{At} dt\, b``. Evaluated through the eigenvalues ``μ_k``
+    ``Φ = e^{AT}``, ``Γ = \\int_0^T e^{At} dt\\, b``. Evaluated through the eigenvalues ``μ_k``
     of ``A``: with ``A = V diag(μ) V^{-1}``, the response is
     ``Σ_k (C V)_k (V^{-1} b)_k φ_k / (z - e^{μ_k T})`` with ``φ_k = (e^{μ_k T} - 1)/μ_k`` and
     ``z - e^{μ_k T} = (z - 1) - expm1(μ_k T)``, which keeps its digits at low frequency. Where

@@ -30,7 +30,7 @@ BC_MAP = np.linspace(0.0, 1600.0, 13)  # N·s/m
 KH_MAP = np.concatenate([[0.0], np.geomspace(1e1, 1e7, 19)])  # N/m, the grasp stiffness
 MC_RANGE = (1.0, 200.0)  # kg: the bisection's bracket for the smallest stable m_c
 BC_DESIGNS = (10.0, 50.0, 100.0, 200.0, 400.0, 800.0, 1200.0, 1500.0)  # N·s/m
-RATIO = paper.BC1_ADMITTANCE.value / paper.MC1.value  # 1/s
+RATIO = paper.ADMITTANCE_RATIO  # 1/s
 WMIN_ADMITTANCE = (1.0, 3.0)  # rad/s: the lowest grid frequency of an admittance design
 
 

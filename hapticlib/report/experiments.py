@@ -104,7 +104,7 @@ COULOMB = 1.0  # N at the actuator mass: an assumption (the paper gives no value
 SEED = 1998
 RADIUS = 0.005  # m, O_e
 B_C_IMPEDANCE = paper.BC1.value  # N·s/m, both of the paper's impedance couplings
-RATIO = paper.BC1_ADMITTANCE.value / paper.MC1.value  # 1/s, b_c/m_c of both of the paper's admittance couplings
+RATIO = paper.ADMITTANCE_RATIO  # 1/s, b_c/m_c of both of the paper's admittance couplings
 PD = PDController(paper.KP.value, paper.KD.value)
 KC_SWEEP = np.arange(10e3, 400e3 + 1.0, 5e3)  # N/m
 MC_SWEEP = np.arange(0.5, 40.0 + 1e-9, 0.5)  # kg
@@ -237,12 +237,20 @@ def smallest_stable(values, stable) -> float:
     return float(values[i + 1]) if i + 1 < len(values) else math.nan
 
 
+@functools.lru_cache(maxsize=None)
+def _verdicts(setup: Setup, gains: tuple) -> list:
+    """The verdicts of one batch, once per process: the experiments ask for the same sweep of
+    the same set-up more than once (the stand-in's worst case is also a row of the grasp, push
+    and friction studies)."""
+    return stability_verdict(simulate(setup, np.array(gains), progress=False), after=EVENT)
+
+
 def _kc_verdicts(setup, kc=KC_SWEEP):
-    return stability_verdict(simulate(setup, np.c_[kc, np.full(len(kc), B_C_IMPEDANCE)], progress=False), after=EVENT)
+    return _verdicts(setup, tuple(map(tuple, np.c_[kc, np.full(len(kc), B_C_IMPEDANCE)])))
 
 
 def _mc_verdicts(setup, mc=MC_SWEEP):
-    return stability_verdict(simulate(setup, np.c_[mc, RATIO * np.asarray(mc)], progress=False), after=EVENT)
+    return _verdicts(setup, tuple(map(tuple, np.c_[mc, RATIO * np.asarray(mc)])))
 
 
 def impedance_boundary(setup, kc=KC_SWEEP) -> tuple:
@@ -587,6 +595,8 @@ EXPLORATION_INTENT = Intent(waypoints=(
 
 
 EXPLORATION_GAINS = {"impedance": [50e3, 100.0], "admittance": [31.0, 1550.0]}
+#: s: the exploration runs are judged after the first contact.
+EXPLORATION_AFTER = 1.0
 
 
 def exploration_setup(display: str, environment: str) -> Setup:
@@ -604,6 +614,10 @@ def exp_exploration():
             s = exploration_setup(display, env)
             gains = EXPLORATION_GAINS[display]
             res = simulate(s, gains, progress=False)
+            extra = {"gains": list(gains), "stable": stability_verdict(res, after=EXPLORATION_AFTER)[0].stable}
+            if (display, env) == ("admittance", "penalty"):  # the experimental coupling on the same path
+                res8 = simulate(s, [paper.MC2.value, paper.BC2_ADMITTANCE.value], progress=False)
+                extra["experimental_coupling_stable"] = stability_verdict(res8, after=EXPLORATION_AFTER)[0].stable
             step = 10  # every 10th sample (100 Hz): enough for a planar trajectory
             keep = slice(0, None, step)
             cols = ["t_s", "x_h_x_m", "x_h_y_m", "x_e_x_m", "x_e_y_m", "x_sp_x_m", "x_sp_y_m", "f_w_x_N", "f_w_y_N"]
@@ -611,7 +625,7 @@ def exp_exploration():
                                                     for a in "xy"])
             out[f"exploration_{display}_display_{env}_env.csv"] = Log(
                 cols, data, f"{display} display, {env} environment, exploration of the 2-D scene with a rigid grasp; "
-                "every 10th sample (100 Hz)", s, {"gains": list(gains)})
+                "every 10th sample (100 Hz); the sidecar holds the run's stability verdict", s, extra)
     return out
 
 

@@ -98,7 +98,7 @@ def rows(data_dir) -> list:
     G = admittance_display(Y, Fm, pd.gain(w, T))
     A1 = MassDamperCoupling(paper.MC1.value, paper.BC1_ADMITTANCE.value)
     A2 = MassDamperCoupling(paper.MC2.value, paper.BC2_ADMITTANCE.value)
-    ratio = paper.BC1_ADMITTANCE.value / paper.MC1.value
+    ratio = paper.ADMITTANCE_RATIO
     ok_zc1 = llewellyn(impedance_interface(Y, Zc1.impedance(w, T))).all
     ok_zc2 = llewellyn(impedance_interface(Y, Zc2.impedance(w, T))).all
     ok_a1 = llewellyn(admittance_interface(G, A1.impedance(w, T))).all

@@ -59,6 +59,7 @@ has survived every termination tried, not all passive ones.
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -82,6 +83,7 @@ __all__ = [
     "verify",
     "worst_radii",
     "critical_stiffness",
+    "gil_critical_stiffness",
     "pinned_loop_radius",
     "free_motion_loop_radius",
 ]
@@ -479,6 +481,44 @@ def verify(device: Device, display: str, coupling, *, controller: PDController |
     grasp = Grasp(float(g[0]), float(g[1]), float(g[2]), "worst found")
     return Verification(stable=bool(radius < 1.0), worst_radius=float(radius), worst_grasp=grasp, environment=env,
                         k_wall=float(k_wall), checked=checked, delay=bool(delay))
+
+
+def gil_critical_stiffness(m: float, b: float, T: float, delay: bool = False) -> float:
+    """The closed-form critical stiffness of a one-mass device (mass ``m``, damper ``b`` to
+    ground) against a sampled virtual spring, hands off (Gil et al., 2004).
+
+    Without delay ``K_cr = (b/T) g (1 - e^-g) / (1 - e^-g - g e^-g)``, ``g = b T / m``. With one
+    sample of delay the ZOH loop is ``z (z - 1)(z - d) + k (α z + β) = 0`` (``k = K/(b a)``,
+    ``a = b/m``, ``d = e^{-aT}``, ``α = aT - 1 + d``, ``β = 1 - d - aT d``); Jury's binding
+    condition ``1 - a0^2 > a1 - a0 a2`` is a quadratic in ``k``:
+    ``k < (-P + sqrt(P^2 + 4 β^2 (1 - d))) / (2 β^2)``, ``P = α + β (1 + d)``. Both tend to
+    Diolaiti et al. (2006)'s ``2b/(T + 2 t_d)`` for small ``bT/m``.
+    """
+    m = _checks.number("m", m, "kg", positive=True)
+    b = _checks.number("b", b, "N·s/m", positive=True)
+    T = _checks.number("T", T, "s", positive=True)
+    g = b * T / m
+    if not delay:
+        return (b / T) * g * -math.expm1(-g) / _one_minus_1pg_exp(g)
+    d = math.exp(-g)
+    al, be = _exp_minus_1_plus(g), _one_minus_1pg_exp(g)
+    P = al + be * (1 + d)
+    # k = (-P + sqrt(P^2 + 4 be^2 (1 - d))) / (2 be^2), without the cancellation at small g
+    return b * (b / m) * 2 * -math.expm1(-g) / (math.sqrt(P * P + 4 * be * be * -math.expm1(-g)) + P)
+
+
+def _one_minus_1pg_exp(g: float) -> float:
+    """``1 - (1 + g) e^{-g}`` (``≈ g²/2``), by its series below 0.1."""
+    if g < 0.1:
+        return sum((-1) ** n * (n - 1) * g ** n / math.factorial(n) for n in range(2, 20))
+    return -math.expm1(-g) - g * math.exp(-g)
+
+
+def _exp_minus_1_plus(g: float) -> float:
+    """``e^{-g} - 1 + g`` (``≈ g²/2``), by its series below 0.1."""
+    if g < 0.1:
+        return sum((-1) ** n * g ** n / math.factorial(n) for n in range(2, 20))
+    return math.expm1(-g) + g
 
 
 def critical_stiffness(device: Device, b_c: float = 0.0, delay: bool = False, low: float = 1e-3,
