@@ -13,7 +13,7 @@ Run on demand from the repository root: ``python benchmarks/bench_verify.py``.
    The same verification against its floor (issue 35, item 2): one ``numpy.linalg.eigvals``
    call per matrix size over every loop matrix that verification assembles, timed in the same
    run. Target: at most 1.3x. The verification is timed with the discretized grasps kept from
-   an earlier one (as a design's verifications run, ``hapticlib.verify.search._PLANTS``) and,
+   an earlier one (as a design's verifications run, ``hapticlib.verify.search_loops._PLANTS``) and,
    printed beside it, with none kept (a first verification in a fresh process).
 2. ``hapticlib.verify.checked.impedance_design`` with the default model (the exact loop's own
    design: a bisection whose steps are mostly known from a bracket verified at its two ends,
@@ -31,7 +31,7 @@ import time
 
 import numpy as np
 
-import hapticlib.verify.search as search
+import hapticlib.verify.search_loops as search  # the batched loops: their assembly and plant store
 from hapticlib.design.couplings import (
     MassDamperCoupling,
     PDController,

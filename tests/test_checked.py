@@ -17,7 +17,7 @@ from hapticlib.model.device import Device, hbfd
 from hapticlib.model.measured import synthesize
 from hapticlib.model.statespace import from_chain
 from hapticlib.model.zdomain import backward_difference
-from hapticlib.verify import checked
+from hapticlib.verify import checked, search
 from hapticlib.verify.loop import Latency, loop_matrices, loop_radius, translation
 from hapticlib.verify.search import Family, verify
 
@@ -293,6 +293,7 @@ def test_a_bad_grid_is_refused_before_the_exact_bisection(monkeypatch):
         raise AssertionError("the exact loop was searched for a design whose grid is refused")
 
     monkeypatch.setattr(checked, "verify", verify_spy)
+    monkeypatch.setattr(search, "verify", verify_spy)
     with pytest.raises(ValueError, match="Nyquist"):
         checked.admittance_design(hbfd(), PD, 50.0, wmin=4000.0)
 

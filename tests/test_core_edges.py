@@ -18,7 +18,7 @@ from hapticlib.model.device import Device, hbfd
 from hapticlib.model.measured import MeasuredDevice
 from hapticlib.model.statespace import StateSpaceDevice, from_chain
 from hapticlib.model.twoport import ENTRY_RTOL
-from hapticlib.verify import checked
+from hapticlib.verify import checked, problems
 from hapticlib.verify.guarantee import impedance_guarantee
 from hapticlib.verify.loop import Latency, loop_matrices, loop_radius, translation, translations
 from hapticlib.verify.search import DEFAULT_FAMILY, Family, verify
@@ -200,7 +200,7 @@ def test_a_long_chain_is_refused_before_its_poles(monkeypatch):
         raise AssertionError("the poles of a chain the exact loop refuses were computed")
 
     monkeypatch.setattr(Device, "poles", spy)
-    monkeypatch.setattr(checked, "display_poles", spy)
+    monkeypatch.setattr(problems, "display_poles", spy)
     long = Device([0.1] * 512, [1e5] * 511, [1.0] * 511, 5.0, 1e-3)
     with pytest.raises(InputError, match="at most 32 masses"):
         checked.impedance_design(long, 10.0)

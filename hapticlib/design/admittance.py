@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -34,6 +35,7 @@ from ..model.kinds import check_device
 from ..model.twoport import ENTRY_RTOL, p22_bound, p22_bound_interval, with_p22
 from ..model.zdomain import half_cot
 from ._precision import certify
+from .bounds import GridBound
 from .couplings import PDController, largest_gain
 from .delayed import delayed_realization, delayed_twoport, lagged_actuator, lagged_realization
 from .velocity import velocity_filter
@@ -152,9 +154,13 @@ def admittance_bound(G) -> np.ndarray:
     return p22_bound(G)
 
 
-@dataclass(frozen=True)
-class McBound:
+@dataclass(frozen=True, kw_only=True)
+class McBound(GridBound):
     """Result of :func:`mc_bound` along a fixed ratio ``b_c / m_c``.
+
+    The grid's fields are :class:`~hapticlib.design.bounds.GridBound`'s (``w_bind``,
+    ``feasible``, ``wmin``, ``n``, ``model``, ``uncertainty``, ``converged``,
+    ``certified_from``); the answer's are these.
 
     Attributes
     ----------
@@ -162,36 +168,12 @@ class McBound:
         ``b_c / m_c`` in 1/s.
     mc_min, bc_min : float
         Smallest coupling mass (kg) meeting eq. (21) on the grid, and ``ratio * mc_min``.
-    w_bind : float
-        Grid frequency where the bound binds (rad/s).
-    feasible : bool
-        ``False`` if no finite mass meets the bound (e.g. ``Re G11 <= 0`` somewhere).
-    wmin, n : float, int
-        The grid.
-    model : str
-        The discrete model the bound was computed with.
-    uncertainty : float
-        Relative uncertainty of the answer from rounding (the bound cancels at low frequency;
-        see :mod:`hapticlib.design._precision`); designs above 1 % are refused.
-    converged : bool
-        ``False`` where the bound binds at the grid's lowest frequency: the answer then depends
-        on ``wmin`` (a lower one would ask for more) and holds only from there up.
-    certified_from : float
-        The lowest frequency (rad/s) at which the bound was checked: the design meets it from
-        there to the grid's top.
     """
 
     ratio: float
     mc_min: float
     bc_min: float
-    w_bind: float
-    feasible: bool
-    wmin: float
-    n: int
-    model: str = "eq2"
-    uncertainty: float = 0.0
-    converged: bool = True
-    certified_from: float = 0.0
+    equation: ClassVar[str] = "eq. (21)"  # the bound's, as the paper numbers it
 
 
 def mc_requirements(G, w, sample_time: float, ratio: float) -> np.ndarray:

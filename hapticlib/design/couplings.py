@@ -33,12 +33,26 @@ state) but expose it only through ``state`` and ``reset``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
 from .. import _checks
 from ..errors import InputError
 from ..model.zdomain import rectangular_integrator
+from .network import register
+from .steps import (
+    admittance_form_step,
+    admittance_wall_affine,
+    alternate_hybrid_form_step,
+    god_object_velocity_admittance,
+    god_object_velocity_impedance,
+    hybrid_form_step,
+    hybrid_wall_affine,
+    impedance_form_step,
+    object_velocity,
+    pd_step,
+)
 
 __all__ = [
     "SpringDamperCoupling",
@@ -62,6 +76,7 @@ __all__ = [
 ]
 
 
+@register
 @dataclass(frozen=True)
 class SpringDamperCoupling:
     """The shunt virtual coupling of the impedance display, eqs. (3)–(4).
@@ -76,6 +91,16 @@ class SpringDamperCoupling:
 
     k_c: float
     b_c: float
+
+    display: ClassVar[str] = "impedance"
+    gain_names: ClassVar[tuple] = ("k_c", "b_c")
+    gain_units: ClassVar[tuple] = ("N/m", "N·s/m")
+    gain_keys: ClassVar[tuple] = ("k_c_Npm", "b_c_Nspm")
+    designs_largest: ClassVar[bool] = True
+    state_names: ClassVar[tuple] = ("dx",)
+    needs_controller: ClassVar[bool] = False
+    paper_environment: ClassVar[str] = "penalty"
+    reads: ClassVar[str] = "v_d"
 
     def __post_init__(self):
         object.__setattr__(self, "k_c", _checks.number("k_c", self.k_c, "N/m", nonnegative=True))
@@ -95,7 +120,57 @@ class SpringDamperCoupling:
         T = sample_time
         return np.array([self.b_c + self.k_c * T, -self.b_c]), np.array([1.0, -1.0])
 
+    @property
+    def gains(self) -> tuple:
+        """``(k_c, b_c)``."""
+        return self.k_c, self.b_c
 
+    def scaled(self, g: float) -> SpringDamperCoupling:
+        """The coupling ``g`` times as far toward instability: ``k_c g``, ``b_c`` fixed."""
+        return SpringDamperCoupling(self.k_c * g, self.b_c)
+
+    @staticmethod
+    def loop_block(c):
+        """One sample of eqs. (5)–(6) in the exact sampled loop (:class:`Coupling`), against
+        each environment ``c.environment`` (:mod:`hapticlib.verify.loop`)."""
+        k_c, b_c = c.gains
+        T, used, out = c.T, c.used, None
+        fb = b_c * c.dvf  # the damper on the filtered velocity (0 for the first difference)
+        dx, v_d = c.state("dx"), c.v_d
+        if c.environment == "pinned":  # eq. (6) with v_e = 0
+            dx1, F = impedance_form_step(dx, v_d, k_c, b_c, T, fb)
+        elif c.environment == "wall":
+            x_e = c.state("x_e")
+            if used is None:  # eq. (5), O_e on the spring wall, solved with the coupling
+                a, s = hybrid_wall_affine(x_e, v_d, dx, k_c, b_c, T, fb)
+                x_new = a / (1.0 + s * c.k_wall)  # x = a + s f_w with f_w = -k_wall x
+                F = c.k_wall * x_new
+                dx1, _ = hybrid_form_step(dx, F, k_c, b_c, T, fb)
+            else:  # eq. (5) with the wall's force of N samples ago, then the wall
+                dx1, dv = hybrid_form_step(dx, used, k_c, b_c, T, fb)
+                x_new = x_e + T * (v_d - dv)
+                F, out = used, c.k_wall * x_new
+            c.put("x_e", x_new)
+        elif c.environment == "free_penalty":  # eq. (5) with F_e = 0
+            dx1, _ = hybrid_form_step(dx, 0.0, k_c, b_c, T, fb)
+            F = np.zeros_like(dx)
+        else:  # eq. (6), the god-object of mass m_e (or the object m_o on k_o), backward Euler
+            v_e, x_e, spring = c.object()
+            if used is None:
+                v_new = god_object_velocity_impedance(
+                    v_e, v_d, dx, k_c, b_c, c.m_o, T, spring, x_e, fb
+                )
+                dx1, F = impedance_form_step(dx, v_d - v_new, k_c, b_c, T, fb)
+            else:  # the coupling with the object's velocity of N samples ago, then the object
+                dx1, F = impedance_form_step(dx, v_d - used, k_c, b_c, T, fb)
+                v_new = object_velocity(v_e, F, c.m_o, T, spring, x_e)
+                out = v_new
+            c.move_object(v_new, x_e)
+        c.put("dx", dx1)
+        return F, out
+
+
+@register
 @dataclass(frozen=True)
 class MassDamperCoupling:
     """The series virtual coupling of the admittance display, eqs. (15)–(16).
@@ -110,6 +185,16 @@ class MassDamperCoupling:
 
     m_c: float
     b_c: float
+
+    display: ClassVar[str] = "admittance"
+    gain_names: ClassVar[tuple] = ("m_c", "b_c")
+    gain_units: ClassVar[tuple] = ("kg", "N·s/m")
+    gain_keys: ClassVar[tuple] = ("m_c_kg", "b_c_Nspm")
+    designs_largest: ClassVar[bool] = False
+    state_names: ClassVar[tuple] = ("p", "e")
+    needs_controller: ClassVar[bool] = True
+    paper_environment: ClassVar[str] = "constraint"
+    reads: ClassVar[str] = "F_meas"
 
     def __post_init__(self):
         object.__setattr__(self, "m_c", _checks.number("m_c", self.m_c, "kg", positive=True))
@@ -127,6 +212,64 @@ class MassDamperCoupling:
         """``(num, den)`` of ``Y_cA`` in powers of ``z^{-1}``."""
         T, b, m = sample_time, self.b_c, self.m_c
         return np.array([1.0 / b + T / m, -1.0 / b]), np.array([1.0, -1.0])
+
+    @property
+    def gains(self) -> tuple:
+        """``(m_c, b_c)``."""
+        return self.m_c, self.b_c
+
+    def scaled(self, g: float) -> MassDamperCoupling:
+        """The coupling ``g`` times as far toward instability: ``m_c / g``, ``b_c`` fixed."""
+        return MassDamperCoupling(self.m_c / g, self.b_c)
+
+    @staticmethod
+    def loop_block(c):
+        """One sample of eqs. (17)–(18) and the PD loop (30) in the exact sampled loop
+        (:class:`Coupling`), against each environment ``c.environment``."""
+        m_c, b_c = c.gains
+        T, used, out, z, dev = c.T, c.used, None, c.z, c.device
+        e_lc, n = dev.load_cell - 1, dev.n
+        k1, b1 = dev.stiffness[e_lc], dev.damping[e_lc]
+        F_meas = k1 * (z[:, e_lc, :] - z[:, e_lc + 1, :]) + b1 * (
+            z[:, n + e_lc, :] - z[:, n + e_lc + 1, :]
+        )
+        p = c.state("p")
+        if c.environment == "pinned":  # eq. (18) with v_e = 0: the coupling holds still
+            p1, _ = alternate_hybrid_form_step(p, 0.0, m_c, b_c, T)
+            v_com = np.zeros_like(p)
+        elif c.environment == "wall":
+            x_e = c.state("x_e")
+            if used is None:  # eq. (17), O_e on the spring wall, solved with the coupling
+                a, s = admittance_wall_affine(x_e, F_meas, p, m_c, b_c, T)
+                x_new = a / (1.0 + s * c.k_wall)
+                p1, v_com = admittance_form_step(p, F_meas - c.k_wall * x_new, m_c, b_c, T)
+            else:  # eq. (17) with the wall's force of N samples ago, then the wall
+                p1, v_com = admittance_form_step(p, F_meas - used, m_c, b_c, T)
+                x_new = x_e + T * v_com
+                out = c.k_wall * x_new
+            c.put("x_e", x_new)
+        elif c.environment == "free_penalty":  # eq. (17) with F_e = 0
+            p1, v_com = admittance_form_step(p, F_meas, m_c, b_c, T)
+        else:  # eq. (18), the god-object of mass m_e (or the object m_o on k_o)
+            v_e, x_e, spring = c.object()
+            if used is None:
+                v_new = god_object_velocity_admittance(
+                    v_e, F_meas, p, m_c, b_c, c.m_o, T, spring, x_e
+                )
+                p1, _ = alternate_hybrid_form_step(p, v_new, m_c, b_c, T)
+                v_com = v_new
+            else:
+                p1, dF = alternate_hybrid_form_step(p, used, m_c, b_c, T)
+                v_com = used
+                v_new = object_velocity(v_e, F_meas - dF, c.m_o, T, spring, x_e)
+                out = v_new
+            c.move_object(v_new, x_e)
+        c.put("p", p1)
+        k_p, k_d = c.controller.k_p, c.controller.k_d
+        # the loop's damper on the filtered velocity
+        e1, F = pd_step(c.state("e"), c.v_d - v_com, k_p, k_d, T, k_d * c.dvf)
+        c.put("e", e1)
+        return F, out
 
 
 @dataclass(frozen=True)
@@ -185,103 +328,6 @@ def largest_gain(L, c0, a, c) -> np.ndarray:
     out = np.where(L <= 0, np.inf, root)
     out = np.where((L > 0) & ((C > 0) | (disc < 0)), -np.inf, out)
     return out
-
-
-# ----------------------------------------------------------------------------------------------
-# Step rules: one sample of each network (floats, or arrays elementwise)
-# ----------------------------------------------------------------------------------------------
-
-
-def impedance_form_step(dx, dv, k_c, b_c, T, fb=0.0):
-    """Eq. (6), one sample: deflection ``dx`` (m) and relative velocity ``dv = v_d - v_e``
-    (m/s) to ``(dx_new, F)``, with ``F = F_d = F_e = b_c dv + k_c dx_new + fb`` (N).
-
-    ``fb = b_c (v_f - v_d)``: where the damper sees a filtered velocity ``v_f``
-    (:mod:`hapticlib.design.velocity`) and the spring the encoder's position; 0 for the first
-    difference (then every step rule here is the paper's, to the bit)."""
-    dx_new = dx + T * dv
-    return dx_new, b_c * dv + k_c * dx_new + fb
-
-
-def hybrid_form_step(dx, F_e, k_c, b_c, T, fb=0.0):
-    """Eq. (5), one sample: deflection ``dx`` (m) and environment force ``F_e`` (N) to
-    ``(dx_new, dv)``; the coupling passes the force (``F_d = F_e``) and the environment moves
-    at ``v_e = v_d - dv``. Eq. (4) inverted for the sample:
-    ``F_e = (b_c + k_c T) dv + k_c dx + fb`` (``fb``: :func:`impedance_form_step`)."""
-    dv = (F_e - fb - k_c * dx) / (b_c + k_c * T)
-    return dx + T * dv, dv
-
-
-def admittance_form_step(p, dF, m_c, b_c, T):
-    """Eq. (17), one sample: momentum ``p`` (N·s) and ``dF = F_meas - F_e`` (N) to
-    ``(p_new, v)`` with ``v = v_com = v_e = dF / b_c + p_new / m_c`` (m/s)."""
-    p_new = p + T * dF
-    return p_new, dF / b_c + p_new / m_c
-
-
-def alternate_hybrid_form_step(p, v_e, m_c, b_c, T):
-    """Eq. (18), one sample: momentum ``p`` (N·s) and environment velocity ``v_e`` (m/s) to
-    ``(p_new, dF)``: ``v_com = v_e`` and ``F_e = F_meas - dF``. Eq. (16) inverted for the sample:
-    ``v_e = dF (1/b_c + T/m_c) + p / m_c``."""
-    dF = (v_e - p / m_c) / (1.0 / b_c + T / m_c)
-    return p + T * dF, dF
-
-
-def pd_step(e, err, k_p, k_d, T, fb=0.0):
-    """Eq. (30), one sample: position error ``e`` (m) and velocity error ``err = v_d - v_com``
-    (m/s) to ``(e_new, F_d)`` with ``F_d = k_p e_new + k_d err + fb`` (N); ``fb = k_d (v_f -
-    v_d)`` where the loop's damper sees a filtered velocity (:func:`impedance_form_step`)."""
-    e_new = e + T * err
-    return e_new, k_p * e_new + k_d * err + fb
-
-
-# ----------------------------------------------------------------------------------------------
-# Contact solves: the coupling and the environment in one sample (the simulator's kernel and the
-# exact sampled loop both use these)
-# ----------------------------------------------------------------------------------------------
-
-
-def hybrid_wall_affine(x_e, v_d, dx, k_c, b_c, T, fb=0.0):
-    """Eq. (5) against penalty walls, solved with them: ``O_e``'s new position is affine in the
-    walls' force ``f_w`` on it, ``x = a + c f_w``; returns ``(a, c)`` (m, m/N).
-
-    From ``x = x_e + T v_e``, ``v_e = v_d - dv`` and ``dv = (F_e - fb - k_c dx)/(b_c + k_c T)``
-    with ``F_e = -f_w``: ``c = T/(b_c + k_c T)``, ``a = x_e + T v_d + c (k_c dx + fb)``."""
-    c = T / (b_c + k_c * T)
-    return x_e + T * v_d + c * k_c * dx + c * fb, c
-
-
-def admittance_wall_affine(x_e, F_meas, p, m_c, b_c, T):
-    """Eq. (17) against penalty walls, solved with them: ``x = a + c f_w`` with
-    ``v_e = (F_meas + f_w)(1/b_c + T/m_c) + p/m_c``; returns ``(a, c)``."""
-    cY = 1.0 / b_c + T / m_c
-    return x_e + T * (F_meas * cY + p / m_c), T * cY
-
-
-def god_object_velocity_impedance(v_e, v_d, dx, k_c, b_c, m_o, T, k_o=0.0, x_e=0.0, fb=0.0):
-    """Eq. (6) with the god-object of mass ``m_o`` (on a spring ``k_o`` to ground, 0 for the
-    free god-object), backward Euler, solved with the coupling: ``O_e``'s new velocity.
-
-    ``m_o (v - v_e)/T = F - k_o (x_e + T v)`` with
-    ``F = b_c (v_d - v) + k_c (dx + T (v_d - v)) + fb``."""
-    return (m_o * v_e / T + (b_c + k_c * T) * v_d + k_c * dx + fb - k_o * x_e) / (
-        m_o / T + b_c + k_c * T + k_o * T
-    )
-
-
-def god_object_velocity_admittance(v_e, F_meas, p, m_c, b_c, m_o, T, k_o=0.0, x_e=0.0):
-    """Eq. (18) with the god-object of mass ``m_o`` (on a spring ``k_o``), backward Euler, solved
-    with the coupling: ``m_o (v - v_e)/T = F_meas - dF - k_o (x_e + T v)`` with
-    ``dF = (v - p/m_c)/(1/b_c + T/m_c)``."""
-    cY = 1.0 / b_c + T / m_c
-    return (m_o * v_e / T + F_meas + p / (m_c * cY) - k_o * x_e) / (m_o / T + 1.0 / cY + k_o * T)
-
-
-def object_velocity(v_e, F, m_o, T, k_o=0.0, x_e=0.0):
-    """The god-object (mass ``m_o``, spring ``k_o``) pushed by a known force ``F`` for one sample,
-    backward Euler in its own spring: the environment's step of a sequential (explicit)
-    implementation, which reads the coupling's force instead of solving with it."""
-    return (m_o * v_e / T + F - k_o * x_e) / (m_o / T + k_o * T)
 
 
 # ----------------------------------------------------------------------------------------------

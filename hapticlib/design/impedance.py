@@ -44,6 +44,7 @@ precondition.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -54,6 +55,7 @@ from ..model.kinds import check_device
 from ..model.twoport import p22_bound, p22_bound_interval, with_p22
 from ..model.zdomain import half_cot, rectangular_integrator
 from ._precision import certify
+from .bounds import GridBound
 from .couplings import SpringDamperCoupling, largest_gain
 from .delayed import delayed_twoport
 from .velocity import velocity_filter
@@ -121,9 +123,13 @@ def kc_limits(Y, w, sample_time: float, b_c) -> np.ndarray:
     )
 
 
-@dataclass(frozen=True)
-class KcBound:
+@dataclass(frozen=True, kw_only=True)
+class KcBound(GridBound):
     """Result of :func:`kc_bound`.
+
+    The grid's fields are :class:`~hapticlib.design.bounds.GridBound`'s (``w_bind``,
+    ``feasible``, ``wmin``, ``n``, ``model``, ``uncertainty``, ``converged``,
+    ``certified_from``); the answer's are these.
 
     Attributes
     ----------
@@ -132,35 +138,11 @@ class KcBound:
     kc_max : float
         Largest coupling stiffness meeting eq. (9) at every grid frequency, N/m (``0`` and
         ``feasible = False`` if none does).
-    w_bind : float
-        Grid frequency where the bound binds (rad/s).
-    feasible : bool
-        Whether any ``k_c >= 0`` meets the bound with this ``b_c``.
-    wmin, n : float, int
-        The grid: ``n`` log-spaced points from ``wmin`` up to Nyquist.
-    model : str
-        The discrete model the bound was computed with.
-    uncertainty : float
-        Relative uncertainty of the answer from rounding (the bound cancels at low frequency;
-        see :mod:`hapticlib.design._precision`); designs above 1 % are refused.
-    converged : bool
-        ``False`` where the bound binds at the grid's lowest frequency: the answer then depends
-        on ``wmin`` (a lower one would ask for more) and holds only from there up.
-    certified_from : float
-        The lowest frequency (rad/s) at which the bound was checked: the design meets it from
-        there to the grid's top.
     """
 
     b_c: float
     kc_max: float
-    w_bind: float
-    feasible: bool
-    wmin: float
-    n: int
-    model: str = "eq2"
-    uncertainty: float = 0.0
-    converged: bool = True
-    certified_from: float = 0.0
+    equation: ClassVar[str] = "eq. (9)"  # the bound's, as the paper numbers it
 
 
 def kc_bound(

@@ -18,7 +18,8 @@ from collections.abc import Mapping
 import numpy as np
 
 from .. import _checks
-from ..design.couplings import MassDamperCoupling, PDController, SpringDamperCoupling
+from ..design.couplings import PDController
+from ..design.network import NETWORKS, network
 from ..errors import HapticlibError, InputError, InputTypeError
 from ..model.human import GRASPS, Grasp
 from ..sim.environment import ConvexPolygon, Disk, HalfPlane, Scene, contacts
@@ -167,27 +168,24 @@ def _device(data, base_dir):
 
 
 def _coupling(display, value):
-    other = "admittance" if display == "impedance" else "impedance"
+    net = network(display)
     keys = SCHEMA[f"coupling {display}"]
     if isinstance(value, Mapping):
         takes = " and ".join(f"{k} ({u})" for k, (u, _) in keys.items())
-        for key in value:
-            if key in SCHEMA[f"coupling {other}"] and key not in keys:
-                raise InputError(
-                    f"coupling.{key} is the {other} display's {_COUPLING_WHAT[key]}; an {display} "
-                    f"display's [coupling] takes {takes}"
-                )
+        for other in NETWORKS:
+            for key in value:
+                if key in SCHEMA[f"coupling {other}"] and key not in keys:
+                    raise InputError(
+                        f"coupling.{key} is the {other} display's {_COUPLING_WHAT[key]}; an "
+                        f"{display} display's [coupling] takes {takes}"
+                    )
     value = _table(value, "coupling", f"coupling {display}", "coupling.")
     with _checks.located("", "coupling."):
-        if display == "impedance":
-            c = SpringDamperCoupling(value["k_c"], value["b_c"])
-            return (c.k_c, c.b_c)
-        c = MassDamperCoupling(value["m_c"], value["b_c"])
-        return (c.m_c, c.b_c)
+        return net(*(value[k] for k in net.gain_names)).gains
 
 
 def _controller(display, value):
-    if display == "impedance":
+    if not network(display).needs_controller:
         if value is not None:
             raise InputError(
                 "[controller] is the admittance display's PD loop (eq. 30); an impedance display "

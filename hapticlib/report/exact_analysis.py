@@ -130,6 +130,76 @@ def _verdict_row(v):
     return [float(v.stable), v.worst_radius, v.margin, w.mass, w.damping, w.stiffness]
 
 
+#: The columns of :func:`_verdict_row`, without latency and with one sample at the actuator.
+_VERDICT_COLS = [
+    f"{k}{s}"
+    for s in ("", "_delay")
+    for k in (
+        "verified",
+        "worst_radius",
+        "margin",
+        "worst_grasp_mass_kg",
+        "worst_grasp_damping_Nspm",
+        "worst_grasp_stiffness_Npm",
+    )
+]
+
+
+def _impedance_design_rows(d) -> list:
+    """The designs of eq. (9) under both models and the exact loop's own for each of
+    :data:`BC_DESIGNS`, each verified without latency and with one sample at the actuator."""
+    rows = []
+    for b_c in BC_DESIGNS:
+        for model in ("eq2", "sampled"):
+            r = kc_bound(d, b_c, model=model)
+            if not r.feasible:
+                rows.append([b_c, model, "none", np.nan] + [np.nan] * 12)
+                continue
+            kc = certified(r.kc_max, r.uncertainty, most=LOG_DIGITS)
+            c = SpringDamperCoupling(kc, b_c)
+            rows.append(
+                [b_c, model, "none", kc]
+                + _verdict_row(verify(d, "impedance", c))
+                + _verdict_row(verify(d, "impedance", c, delay=ONE_SAMPLE))
+            )
+        for lat, name in ((Latency(), "none"), (ONE_SAMPLE, "actuator_1")):
+            if b_c not in EXACT_DESIGNS[name]:
+                continue
+            r = impedance_design(d, b_c, model="exact", delay=lat)
+            c = r.coupling
+            rows.append(
+                [b_c, "exact", name, r.value]
+                + _verdict_row(verify(d, "impedance", c))
+                + _verdict_row(verify(d, "impedance", c, delay=ONE_SAMPLE))
+            )
+    return rows
+
+
+def _admittance_design_rows(d, pd) -> list:
+    """The designs of eq. (21) under both models (for each of :data:`WMIN_ADMITTANCE`) and the
+    exact loop's own, each verified without latency and with one sample at the actuator."""
+    rows = []
+    for model in ("eq2", "sampled"):
+        for wmin in WMIN_ADMITTANCE:
+            r = mc_bound(d, pd, RATIO, wmin=wmin, model=model)
+            mc = certified(r.mc_min, r.uncertainty, most=LOG_DIGITS)
+            c = MassDamperCoupling(mc, RATIO * mc)
+            rows.append(
+                [model, "none", wmin, mc, r.w_bind, float(r.converged)]
+                + _verdict_row(verify(d, "admittance", c, controller=pd))
+                + _verdict_row(verify(d, "admittance", c, controller=pd, delay=ONE_SAMPLE))
+            )
+    for lat, name in ((Latency(), "none"), (ONE_SAMPLE, "actuator_1")):
+        r = admittance_design(d, pd, RATIO, model="exact", delay=lat)
+        c = r.coupling
+        rows.append(
+            ["exact", name, np.nan, r.value, np.nan, 1.0]
+            + _verdict_row(verify(d, "admittance", c, controller=pd))
+            + _verdict_row(verify(d, "admittance", c, controller=pd, delay=ONE_SAMPLE))
+        )
+    return rows
+
+
 def exp_exact():
     d = hbfd()
     pd = PDController(paper.KP.value, paper.KD.value)
@@ -170,43 +240,8 @@ def exp_exact():
         None,
         {"family": DEFAULT_FAMILY.describe()},
     )
-    # the designs of eq. (9) under both models and the exact loop's own, each verified
-    rows = []
-    for b_c in BC_DESIGNS:
-        for model in ("eq2", "sampled"):
-            r = kc_bound(d, b_c, model=model)
-            if not r.feasible:
-                rows.append([b_c, model, "none", np.nan] + [np.nan] * 12)
-                continue
-            kc = certified(r.kc_max, r.uncertainty, most=LOG_DIGITS)
-            c = SpringDamperCoupling(kc, b_c)
-            rows.append(
-                [b_c, model, "none", kc]
-                + _verdict_row(verify(d, "impedance", c))
-                + _verdict_row(verify(d, "impedance", c, delay=ONE_SAMPLE))
-            )
-        for lat, name in ((Latency(), "none"), (ONE_SAMPLE, "actuator_1")):
-            if b_c not in EXACT_DESIGNS[name]:
-                continue
-            r = impedance_design(d, b_c, model="exact", delay=lat)
-            c = r.coupling
-            rows.append(
-                [b_c, "exact", name, r.value]
-                + _verdict_row(verify(d, "impedance", c))
-                + _verdict_row(verify(d, "impedance", c, delay=ONE_SAMPLE))
-            )
-    cols = ["b_c_Nspm", "model", "designed_for_latency", "kc_max_Npm"] + [
-        f"{k}{s}"
-        for s in ("", "_delay")
-        for k in (
-            "verified",
-            "worst_radius",
-            "margin",
-            "worst_grasp_mass_kg",
-            "worst_grasp_damping_Nspm",
-            "worst_grasp_stiffness_Npm",
-        )
-    ]
+    rows = _impedance_design_rows(d)
+    cols = ["b_c_Nspm", "model", "designed_for_latency", "kc_max_Npm"] + _VERDICT_COLS
     out["exact_designs_impedance.csv"] = Log(
         cols,
         rows,
@@ -219,25 +254,7 @@ def exp_exact():
         {"digits": CERTIFIED_DIGITS, "family": DEFAULT_FAMILY.describe()},
         search_tolerance(),
     )
-    rows = []
-    for model in ("eq2", "sampled"):
-        for wmin in WMIN_ADMITTANCE:
-            r = mc_bound(d, pd, RATIO, wmin=wmin, model=model)
-            mc = certified(r.mc_min, r.uncertainty, most=LOG_DIGITS)
-            c = MassDamperCoupling(mc, RATIO * mc)
-            rows.append(
-                [model, "none", wmin, mc, r.w_bind, float(r.converged)]
-                + _verdict_row(verify(d, "admittance", c, controller=pd))
-                + _verdict_row(verify(d, "admittance", c, controller=pd, delay=ONE_SAMPLE))
-            )
-    for lat, name in ((Latency(), "none"), (ONE_SAMPLE, "actuator_1")):
-        r = admittance_design(d, pd, RATIO, model="exact", delay=lat)
-        c = r.coupling
-        rows.append(
-            ["exact", name, np.nan, r.value, np.nan, 1.0]
-            + _verdict_row(verify(d, "admittance", c, controller=pd))
-            + _verdict_row(verify(d, "admittance", c, controller=pd, delay=ONE_SAMPLE))
-        )
+    rows = _admittance_design_rows(d, pd)
     cols = [
         "model",
         "designed_for_latency",
@@ -245,7 +262,7 @@ def exp_exact():
         "mc_min_kg",
         "w_bind_radps",
         "converged",
-    ] + cols[4:]
+    ] + _VERDICT_COLS
     out["exact_designs_admittance.csv"] = Log(
         cols,
         rows,

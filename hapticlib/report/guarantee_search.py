@@ -115,8 +115,9 @@ def _parameters(res) -> list:
     return [(name, 10.0**u) for name, u in zip(names, res.point, strict=True)]
 
 
-def exp_guarantee_search():
-    d = hbfd()
+def _searches(d):
+    """Every family's search in every environment: the rows of ``guarantee_search.csv``, each
+    family's search with the trapezoidal object and those end points' parameters."""
     rows, grasp_end, worst, terms = [], {}, {}, []
     for family in FAMILIES:
         for env in ENVIRONMENTS:
@@ -138,6 +139,48 @@ def exp_guarantee_search():
             if env == "tustin_object":  # the counterexamples: their end points, stored
                 worst[family] = res
                 terms += [[family, name, v] for name, v in _parameters(res)]
+    return rows, worst, terms
+
+
+def _matched(d, checks: list, terms: list) -> None:
+    """The terminations built from the two-port's worst phase at each target: their rows of the
+    checks and their parameters, appended to ``checks`` and ``terms``."""
+    for k in TARGETS:
+        m = phase_matched(d, SpringDamperCoupling(k, B_C))
+        r = radii(d, SpringDamperCoupling(k, B_C), [m.network], "tustin_object", **m.env_params)
+        checks.append(["matched", k, float(r[0]) - 1.0, m.w0, np.nan, np.nan])
+        (_, _, kH, bH) = m.network.links[0]
+        name = f"matched_{k / 1e3:.0f}kNpm"
+        terms += [
+            [name, p, v]
+            for p, v in (
+                ("m_H", m.network.handle_mass),
+                ("b_H", bH),
+                ("k_H", kH),
+                ("m_o", m.env_params["m_o"]),
+                ("k_o", m.env_params["k_o"]),
+            )
+        ]
+
+
+def _simulated(d, w) -> list:
+    """The grasp family's worst termination ``w`` stepped sample by sample at each of
+    :data:`SIM_KC`: its rows of the checks."""
+    checks = []
+    mH, (_, _, kH, bH) = w.network.handle_mass, w.network.links[0]
+    grasp = (mH, bH, kH)
+    obj = (w.env_params["m_o"], w.env_params["b_o"], w.env_params["k_o"])
+    for k in SIM_KC:
+        c = SpringDamperCoupling(k, B_C)
+        r = float(radii(d, c, [w.network], "tustin_object", **w.env_params)[0])
+        growth = step_simulation(d, c, grasp, obj, duration=SIM_DURATION)[2]
+        checks.append(["simulation", k, r - 1.0, np.nan, math.log(r) / d.sample_time, growth])
+    return checks
+
+
+def exp_guarantee_search():
+    d = hbfd()
+    rows, worst, terms = _searches(d)
     cols = [
         "family",
         "environment",
@@ -193,31 +236,8 @@ def exp_guarantee_search():
         ["port_passive", port_passive_limit(d, B_C), np.nan, np.nan, np.nan, np.nan],
         ["searched", searched.bracket[0], np.nan, np.nan, np.nan, np.nan],
     ]
-    for k in TARGETS:
-        m = phase_matched(d, SpringDamperCoupling(k, B_C))
-        r = radii(d, SpringDamperCoupling(k, B_C), [m.network], "tustin_object", **m.env_params)
-        checks.append(["matched", k, float(r[0]) - 1.0, m.w0, np.nan, np.nan])
-        (_, _, kH, bH) = m.network.links[0]
-        name = f"matched_{k / 1e3:.0f}kNpm"
-        terms += [
-            [name, p, v]
-            for p, v in (
-                ("m_H", m.network.handle_mass),
-                ("b_H", bH),
-                ("k_H", kH),
-                ("m_o", m.env_params["m_o"]),
-                ("k_o", m.env_params["k_o"]),
-            )
-        ]
-    w = worst["grasp"]
-    mH, (_, _, kH, bH) = w.network.handle_mass, w.network.links[0]
-    grasp = (mH, bH, kH)
-    obj = (w.env_params["m_o"], w.env_params["b_o"], w.env_params["k_o"])
-    for k in SIM_KC:
-        c = SpringDamperCoupling(k, B_C)
-        r = float(radii(d, c, [w.network], "tustin_object", **w.env_params)[0])
-        growth = step_simulation(d, c, grasp, obj, duration=SIM_DURATION)[2]
-        checks.append(["simulation", k, r - 1.0, np.nan, math.log(r) / d.sample_time, growth])
+    _matched(d, checks, terms)
+    checks += _simulated(d, worst["grasp"])
     out["guarantee_search_terminations.csv"] = Log(
         ["termination", "parameter", "value"],
         terms,

@@ -87,14 +87,14 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _checks, paper
-from ..design import couplings as cp
-from ..design.couplings import MassDamperCoupling, PDController, SpringDamperCoupling
+from ..design.couplings import PDController
+from ..design.network import network
 from ..design.velocity import velocity_filter
 from ..errors import InputError
 from ..model.device import Device
-from ..model.expm import _balance
 from .latencies import DELAY_PLACES, MAX_LATENCY, Latency, latency
 from .plant import discrete_plants
+from .radius import STRUCTURAL_TOL, _radii, loop_radius  # noqa: F401 -- re-exported
 
 __all__ = [
     "LOOP_ENVIRONMENTS",
@@ -114,8 +114,6 @@ __all__ = [
 
 LOOP_ENVIRONMENTS = ("pinned", "wall", "free_penalty", "free_constraint", "object")
 
-#: An eigenvalue this close to 1 is a structural mode of the loop (see the module docstring).
-STRUCTURAL_TOL = 1e-9
 #: s: the longest actuator lag the loop takes (as the simulator's :class:`Setup`).
 MAX_LAG = 1.0
 
@@ -134,9 +132,47 @@ def lag_seconds(value) -> float:
 
 
 def _coupling(display: str, coupling):
-    if display == "impedance":
-        return _checks.instance("coupling", coupling, SpringDamperCoupling)
-    return _checks.instance("coupling", coupling, MassDamperCoupling)
+    return _checks.instance("coupling", coupling, network(display))
+
+
+class _Sample:
+    """One sample of the loop as a coupling's loop block sees it (:class:`Coupling`): the unit
+    states ``S`` (a batch of identity columns), where each state sits (``idx``), the new states
+    being written (``new``), the chain's states ``z``, the device's first-difference velocity
+    ``v_d`` and ``dvf = v_f - v_d`` (the velocity filter), the environment, its output of N
+    samples ago (``used``, ``None`` without a latency), the batch's gains, ``T`` and the
+    environment's ``(k_wall, m_o, k_o)`` columns."""
+
+    def __init__(self, S, idx, new, z, v_d, dvf, environment, used, gains, T, k_wall, m_o, k_o):
+        self.S, self.idx, self.new, self.z, self.v_d, self.dvf = S, idx, new, z, v_d, dvf
+        self.environment, self.used, self.gains, self.T = environment, used, gains, T
+        self.k_wall, self.m_o, self.k_o = k_wall, m_o, k_o
+        self.device = self.controller = None
+
+    def _with(self, device, controller):
+        self.device, self.controller = device, controller
+        return self
+
+    def state(self, name: str):
+        """The named state's row of the unit columns, ``(nb, m)``."""
+        return self.S[:, self.idx[name], :]
+
+    def put(self, name: str, value) -> None:
+        """Write the named state's new row."""
+        self.new[:, self.idx[name], :] = value
+
+    def object(self):
+        """``(v_e, x_e, k_o)`` of the god-object (``x_e`` and its spring 0 but for the object on
+        its spring, ``"object"``)."""
+        on_spring = self.environment == "object"
+        x_e = self.state("x_e") if on_spring else 0.0
+        return self.state("v_e"), x_e, (self.k_o if on_spring else 0.0)
+
+    def move_object(self, v_new, x_e) -> None:
+        """The god-object's new velocity (and the object's new position, on its spring)."""
+        self.put("v_e", v_new)
+        if self.environment == "object":
+            self.put("x_e", x_e + self.T * v_new)
 
 
 def _grasps(mass, damping, stiffness):
@@ -160,7 +196,7 @@ def _state_names(display: str, environment: str, lat: Latency, order: int = 0, l
     encoder's last reading, the coupling's, the environment's, the latencies' buffers and the
     velocity filter's ``order`` states."""
     names = (["f_act"] if lag > 0 else []) + ["x_prev"]
-    names += ["dx"] if display == "impedance" else ["p", "e"]
+    names += list(network(display).state_names)
     if environment in ("wall", "object"):
         names += ["x_e"]
     if environment in ("free_constraint", "object"):
@@ -248,13 +284,13 @@ def loop_matrices(
     loop applied to the identity.
     """
     _checks.instance("device", device, Device)
-    display = _checks.choice("display", display, ("impedance", "admittance"))
+    net = network(display)
     environment = _checks.choice("environment", environment, LOOP_ENVIRONMENTS)
     coupling = _coupling(display, coupling)
     lat = latency(delay)
     vf = velocity_filter(velocity)
     lag = lag_seconds(actuator_lag)
-    if display == "admittance":
+    if net.needs_controller:
         _checks.instance("controller", controller, PDController)
         if device.n < 2:
             raise InputError(
@@ -343,102 +379,11 @@ def _assemble(device, display, environment, controller, grasps, lat, vf, lag, ga
     elif Df != 1.0:  # a pure gain (not a filter any kind gives, but exact all the same)
         dvf = (Df - 1.0) * v_d
     kw, me, ko = _column(k_wall, nb), _column(m_e, nb), _column(k_o, nb)
-    mo = me
     n_env = lat.environment if _env_output(environment) else 0
     env = [S[:, idx[f"env_{i + 1}"], :] for i in range(n_env)]
     used = env[-1] if n_env else None  # the environment's output of N samples ago
-    out = None  # the environment's output of this sample (into the buffer)
-    if display == "impedance":
-        k_c, b_c = g1, g2
-        fb = b_c * dvf  # the damper on the filtered velocity (0 for the first difference)
-        dx = S[:, idx["dx"], :]
-        if environment == "pinned":  # eq. (6) with v_e = 0
-            dx1, F = cp.impedance_form_step(dx, v_d, k_c, b_c, T, fb)
-        elif environment == "wall":
-            x_e = S[:, idx["x_e"], :]
-            if used is None:  # eq. (5), O_e on the spring wall, solved with the coupling
-                a, c = cp.hybrid_wall_affine(x_e, v_d, dx, k_c, b_c, T, fb)
-                x_new = a / (1.0 + c * kw)  # x = a + c f_w with f_w = -k_wall x
-                F_e = kw * x_new
-                dx1, _ = cp.hybrid_form_step(dx, F_e, k_c, b_c, T, fb)
-                F = F_e
-            else:  # eq. (5) with the wall's force of N samples ago, then the wall
-                dx1, dv = cp.hybrid_form_step(dx, used, k_c, b_c, T, fb)
-                x_new = x_e + T * (v_d - dv)
-                F, out = used, kw * x_new
-            new[:, idx["x_e"], :] = x_new
-        elif environment == "free_penalty":  # eq. (5) with F_e = 0
-            dx1, _ = cp.hybrid_form_step(dx, 0.0, k_c, b_c, T, fb)
-            F = np.zeros_like(dx)
-        else:  # eq. (6), the god-object of mass m_e (or the object m_o on k_o), backward Euler
-            v_e = S[:, idx["v_e"], :]
-            x_e = S[:, idx["x_e"], :] if environment == "object" else 0.0
-            spring = ko if environment == "object" else 0.0
-            if used is None:
-                v_new = cp.god_object_velocity_impedance(
-                    v_e, v_d, dx, k_c, b_c, mo, T, spring, x_e, fb
-                )
-                dx1, F = cp.impedance_form_step(dx, v_d - v_new, k_c, b_c, T, fb)
-            else:  # the coupling with the object's velocity of N samples ago, then the object
-                dx1, F = cp.impedance_form_step(dx, v_d - used, k_c, b_c, T, fb)
-                v_new = cp.object_velocity(v_e, F, mo, T, spring, x_e)
-                out = v_new
-            new[:, idx["v_e"], :] = v_new
-            if environment == "object":
-                new[:, idx["x_e"], :] = x_e + T * v_new
-        new[:, idx["dx"], :] = dx1
-    else:
-        m_c, b_c = g1, g2
-        e_lc = device.load_cell - 1
-        k1, b1 = device.stiffness[e_lc], device.damping[e_lc]
-        F_meas = k1 * (z[:, e_lc, :] - z[:, e_lc + 1, :]) + b1 * (
-            z[:, n + e_lc, :] - z[:, n + e_lc + 1, :]
-        )
-        p = S[:, idx["p"], :]
-        if environment == "pinned":  # eq. (18) with v_e = 0: the coupling holds still
-            p1, _ = cp.alternate_hybrid_form_step(p, 0.0, m_c, b_c, T)
-            v_com = np.zeros_like(p)
-        elif environment == "wall":
-            x_e = S[:, idx["x_e"], :]
-            if used is None:  # eq. (17), O_e on the spring wall, solved with the coupling
-                a, c = cp.admittance_wall_affine(x_e, F_meas, p, m_c, b_c, T)
-                x_new = a / (1.0 + c * kw)
-                p1, v_com = cp.admittance_form_step(p, F_meas - kw * x_new, m_c, b_c, T)
-            else:  # eq. (17) with the wall's force of N samples ago, then the wall
-                p1, v_com = cp.admittance_form_step(p, F_meas - used, m_c, b_c, T)
-                x_new = x_e + T * v_com
-                out = kw * x_new
-            new[:, idx["x_e"], :] = x_new
-        elif environment == "free_penalty":  # eq. (17) with F_e = 0
-            p1, v_com = cp.admittance_form_step(p, F_meas, m_c, b_c, T)
-        else:  # eq. (18), the god-object of mass m_e (or the object m_o on k_o)
-            v_e = S[:, idx["v_e"], :]
-            x_e = S[:, idx["x_e"], :] if environment == "object" else 0.0
-            spring = ko if environment == "object" else 0.0
-            if used is None:
-                v_new = cp.god_object_velocity_admittance(
-                    v_e, F_meas, p, m_c, b_c, mo, T, spring, x_e
-                )
-                p1, _ = cp.alternate_hybrid_form_step(p, v_new, m_c, b_c, T)
-                v_com = v_new
-            else:
-                p1, dF = cp.alternate_hybrid_form_step(p, used, m_c, b_c, T)
-                v_com = used
-                v_new = cp.object_velocity(v_e, F_meas - dF, mo, T, spring, x_e)
-                out = v_new
-            new[:, idx["v_e"], :] = v_new
-            if environment == "object":
-                new[:, idx["x_e"], :] = x_e + T * v_new
-        new[:, idx["p"], :] = p1
-        e1, F = cp.pd_step(
-            S[:, idx["e"], :],
-            v_d - v_com,
-            controller.k_p,
-            controller.k_d,
-            T,
-            controller.k_d * dvf,  # the loop's damper on the filtered velocity
-        )
-        new[:, idx["e"], :] = e1
+    ctx = _Sample(S, idx, new, z, v_d, dvf, environment, used, (g1, g2), T, kw, me, ko)
+    F, out = network(display).loop_block(ctx._with(device, controller))
     if n_env:  # the environment's outputs shift by one sample
         new[:, idx["env_1"], :] = out
         for i in range(1, n_env):
@@ -461,16 +406,14 @@ def _assemble(device, display, environment, controller, grasps, lat, vf, lag, ga
 def _batch_gains(display: str, coupling, gains, nb: int):
     """The coupling's two gains as ``(nb, 1)`` columns (or scalars), checked."""
     if gains is None:
-        if display == "impedance":
-            return coupling.k_c, coupling.b_c
-        return coupling.m_c, coupling.b_c
+        return coupling.gains
     g1, g2 = (np.asarray(g, dtype=float).reshape(-1) for g in gains)
     if g1.shape != (nb,) or g2.shape != (nb,):
         raise InputError(
             f"gains must be two arrays of one value per grasp ({nb}), got shapes {g1.shape} and "
             f"{g2.shape}"
         )
-    make = SpringDamperCoupling if display == "impedance" else MassDamperCoupling
+    make = network(display)
     for a, b in zip(*np.unique(np.c_[g1, g2], axis=0).T, strict=True):
         make(float(a), float(b))  # the coupling's own checks, once per distinct pair
     return g1[:, None], g2[:, None]
@@ -525,129 +468,3 @@ def translations(
         o[2 * device.n + names.index("x_e")] = 1.0
         rows.append(o)
     return np.array(rows)
-
-
-def _kept(A: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Which translations (rows of ``t``, ``(k, m)``) each map keeps, ``(nb, k)``: ``A t = t`` to
-    the rounding of the product (``m eps |A| |t|``, times 64), far below any coupling's effect
-    (a k_c of 1e-12 N/m moves ``A t`` by about 1e-15 of a unit and is kept, as it should be: it
-    anchors through the coupling's deflection, not the translation)."""
-    At = np.einsum("bij,kj->bki", A, t)
-    scale = np.einsum("bij,kj->bki", np.abs(A), np.abs(t))
-    tol = 64 * A.shape[-1] * np.finfo(float).eps * np.maximum(scale, np.abs(t)[None])
-    return np.all(np.abs(At - t[None]) <= np.maximum(tol, 1e-300), axis=-1)
-
-
-def loop_radius(A: np.ndarray, t: np.ndarray | None = None):
-    """Spectral radius of each loop map without its structural modes at ``z = 1``.
-
-    ``A`` is ``(m, m)`` or ``(nb, m, m)``; ``t`` a translation of :func:`translation`, ``(m,)``,
-    or several, ``(k, m)`` (:func:`translations`). Those each map keeps (``A t = t`` to rounding)
-    are removed exactly: the eigenvalues are those of the map on the quotient by their span
-    (the orthogonal complement). This is what tells a slow mode from a drift: a weak coupling
-    (``k_c`` of 1e-9 N/m, say) anchors the device through its deflection, and creates a real mode
-    ``1 - k_c T/b`` per sample, indistinguishable by its value from 1; with the kept translation
-    removed it is a simple eigenvalue inside the circle, as it is. Then eigenvalues within
-    :data:`STRUCTURAL_TOL` of 1 (conserved combinations of redundant integrating states,
-    computed to rounding by a balanced eigensolver) are set apart, provided they are simple: one
-    such eigenvalue is simple by itself; two or more need as many independent eigenvectors
-    (from the null space of ``A - I``), else the loop drifts and the radius is ``inf``. Everything
-    else counts. Returns ``(radius, structural)``: the largest ``|z|`` of the rest and the number
-    of modes set apart.
-    """
-    A = _checks.array("A", A, dtype=float)
-    single = A.ndim == 2
-    A = A[None] if single else A
-    m = A.shape[-1]
-    if t is not None:
-        t = _checks.array("t", t, dtype=float)
-        t = t[None] if t.ndim == 1 else t
-        if t.ndim != 2 or t.shape[1] != m:
-            raise InputError(f"t must have shape ({m},) or (k, {m}), got {t.shape}")
-    radius, count = _radii([(A, t)])[0]
-    return (float(radius[0]), int(count[0])) if single else (radius, count)
-
-
-def _radii(cases) -> list:
-    """:func:`loop_radius` of several batches at once, ``cases`` a list of ``(A, t)`` (``A``
-    ``(nb, m, m)``, ``t`` ``(k, m)`` or ``None``, both checked): the reduced maps of every case
-    are gathered by size and their eigenvalues computed in one call per size (LAPACK's ``geev``
-    runs matrix by matrix, so each one's eigenvalues are those of a call of its own). Returns
-    ``[(radius, count), ...]``."""
-    work = []  # per case: (count, lam, mats)
-    jobs = {}  # size -> list of (case, members, R or A[members], j)
-    for c, (A, t) in enumerate(cases):
-        nb, m, _ = A.shape
-        count = np.zeros(nb, dtype=int)
-        lam = np.zeros((nb, m), dtype=complex)
-        mats = [A, []]  # the maps, and the reduced ones over them (made where needed)
-        work.append((count, lam, mats))
-        if t is None:
-            jobs.setdefault(m, []).append((c, np.arange(nb), A, 0))
-            continue
-        kept = _kept(A, t)
-        for pat in np.unique(kept, axis=0):
-            members = np.flatnonzero(np.all(kept == pat, axis=-1))
-            j = int(pat.sum())
-            if j == 0:
-                jobs.setdefault(m, []).append((c, members, A[members], 0))
-                continue
-            Q = _basis(t, pat)
-            R = (Q.T @ A[members] @ Q)[:, j:, j:]
-            count[members] += j
-            mats[1].append((members, R))
-            jobs.setdefault(m - j, []).append((c, members, R, j))
-    for group in jobs.values():  # one eigenvalue call per size (geev balances first)
-        ev = np.linalg.eigvals(np.concatenate([g[2] for g in group]))
-        at = 0
-        for c, members, _, j in group:
-            lam = work[c][1]
-            lam[members, : lam.shape[1] - j] = ev[at : at + members.size]
-            lam[members, lam.shape[1] - j :] = 0.0  # placeholders for the removed translations
-            at += members.size
-    return [_radius(*w) for w in work]
-
-
-_BASES: dict = {}  # (t, pattern) -> the orthonormal basis of :func:`_basis`
-
-
-def _basis(t: np.ndarray, pat: np.ndarray) -> np.ndarray:
-    """An orthonormal basis whose first ``j`` columns span the kept translations ``t[pat]``
-    (computed once for each)."""
-    key = (t.shape, t.tobytes(), pat.tobytes())
-    Q = _BASES.get(key)
-    if Q is None:
-        m = t.shape[1]
-        Q, _ = np.linalg.qr(np.column_stack([t[pat].T, np.eye(m)]))
-        Q = Q[:, :m]
-        if len(_BASES) > 256:
-            _BASES.clear()
-        _BASES[key] = Q
-    return Q
-
-
-def _radius(count, lam, mats):
-    """The radius and structural count of one batch from its eigenvalues (:func:`loop_radius`)."""
-    nb = lam.shape[0]
-    structural = np.abs(lam - 1.0) < STRUCTURAL_TOL
-    many = np.flatnonzero(structural.sum(axis=-1) >= 2)
-    simple = np.ones(nb, dtype=bool)
-    if many.size:  # two or more modes at 1 must be semi-simple: as many eigenvectors as eigenvalues
-        A, reduced = mats
-        M = np.array(A[many])
-        for members, R in reduced:  # the reduced map, padded with zeros
-            pos = np.flatnonzero(np.isin(many, members))
-            if pos.size:
-                rows = np.searchsorted(members, many[pos])
-                k = R.shape[-1]
-                M[pos] = 0.0
-                M[pos, :k, :k] = R[rows]
-        d = _balance(M)
-        Mb = M * d[:, None, :] / d[:, :, None] - np.eye(M.shape[-1])
-        sv = np.linalg.svd(Mb, compute_uv=False)
-        nullity = (sv <= STRUCTURAL_TOL * np.maximum(sv[:, :1], 1.0)).sum(axis=-1)
-        simple[many] = nullity >= structural[many].sum(axis=-1)
-    count += structural.sum(axis=-1)
-    mod = np.where(structural, 0.0, np.abs(lam))
-    radius = np.where(simple, mod.max(axis=-1), np.inf)
-    return radius, count

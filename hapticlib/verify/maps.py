@@ -35,9 +35,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _checks
-from ..design.couplings import MassDamperCoupling, PDController, SpringDamperCoupling
+from ..design.couplings import PDController
+from ..design.network import NETWORKS, network
 from ..design.velocity import VelocityFilter, velocity_filter
 from ..errors import InputError
+from ..units import number
 from .latencies import Latency
 from .loop import lag_seconds, latency
 from .search import DEFAULT_FAMILY, Family, _grid_plant, _Loops, _search, check_exact_size
@@ -55,7 +57,9 @@ __all__ = [
 #: The most couplings one map verifies (a 40 x 40 map is 1600).
 MAX_MAP_POINTS = 40_000
 #: What the map's first axis is, per display: ``(name, column, unit)``.
-GAIN_NAMES = {"impedance": ("k_c", "k_c_Npm", "N/m"), "admittance": ("m_c", "m_c_kg", "kg")}
+GAIN_NAMES = {
+    d: (net.gain_names[0], net.gain_keys[0], net.gain_units[0]) for d, net in NETWORKS.items()
+}
 
 
 @dataclass(frozen=True)
@@ -116,7 +120,7 @@ class StableMap:
         with np.errstate(all="ignore"):
             if not self.stable.any():
                 return np.full(self.second.shape, np.nan)
-            rows = np.nanmax if self.display == "impedance" else np.nanmin
+            rows = np.nanmax if network(self.display).designs_largest else np.nanmin
             out = np.full(self.second.shape, np.nan)
             has = self.stable.any(axis=1)
             out[has] = rows(pick[has], axis=1)
@@ -130,6 +134,31 @@ class StableMap:
         if self.actuator_lag:
             parts.append(f"actuator lag {self.actuator_lag * 1e3:g} ms")
         return ", ".join(parts)
+
+    def summary(self) -> str:
+        """The map in one line: its loop, how many points are stable, its boundary by row."""
+        from .summaries import map_line
+
+        return map_line(self)
+
+    def to_dict(self) -> dict:
+        """The map's JSON (:data:`hapticlib.io.json_fields.JSON_FIELDS`): its loop, how many points
+        are stable, and its boundary row by row (null where no point of the row is stable)."""
+        net = network(self.display)
+        name, key = net.gain_names[0], net.gain_keys[0]
+        edge = f"{name}_{'max' if net.designs_largest else 'min'}{key[len(name) :]}"  # k_c_max_Npm
+        row = "ratio_per_s" if self.ratio else net.gain_keys[1]
+        return {
+            "velocity": self.velocity.text(),
+            "delay": self.delay.as_dict(),
+            "actuator_lag_s": self.actuator_lag,
+            "stable_points": int(self.stable.sum()),
+            "checked": self.checked,
+            "boundary": [
+                {row: float(s), edge: None if np.isnan(x) else float(x)}
+                for s, x in zip(self.second, self.boundary(), strict=True)
+            ],
+        }
 
 
 def _axis(name: str, values, unit: str, *, positive: bool) -> np.ndarray:
@@ -146,19 +175,19 @@ def _axis(name: str, values, unit: str, *, positive: bool) -> np.ndarray:
 
 def _couplings(display, gains, second, ratio):
     """The row's couplings (their own checks), ``[row][point]``."""
-    out = []
+    net, out = network(display), []
     for s in second:
         row = []
         for g in gains:
-            if display == "impedance":
-                if g == 0 and s == 0:
-                    raise InputError(
-                        "the map's grid holds k_c = 0 and b_c = 0 together, which is no coupling "
-                        "(a short circuit): start the k_c or the b_c axis above 0"
-                    )
-                row.append(SpringDamperCoupling(float(g), float(s)))
-            else:
-                row.append(MassDamperCoupling(float(g), float(s * g if ratio else s)))
+            try:
+                row.append(net(float(g), float(s * g if ratio else s)))
+            except InputError as exc:
+                first, b = net.gain_names[0], float(s * g if ratio else s)
+                raise InputError(
+                    f"the map's grid holds {first} = {number(float(g))} and b_c = {number(b)} "
+                    f"together, which is no coupling ({exc}): start the {first} or the b_c axis "
+                    "above 0"
+                ) from None
         out.append(row)
     return out
 
@@ -188,8 +217,8 @@ def _row(device, display, couplings, controller, lat, vf, lag, family):
     done = np.zeros(n, dtype=bool)
     evidence = np.array(["search"] * n, dtype=object)
     checked = 0
-    pair = (lambda c: (c.k_c, c.b_c)) if display == "impedance" else (lambda c: (c.m_c, c.b_c))
-    order = range(n) if display == "impedance" else range(n - 1, -1, -1)  # likely stable first
+    # likely stable first: the softest spring, the heaviest mass
+    order = range(n) if network(display).designs_largest else range(n - 1, -1, -1)
     for i in order:
         if done[i]:
             continue
@@ -205,7 +234,7 @@ def _row(device, display, couplings, controller, lat, vf, lag, family):
         rest = np.flatnonzero(~done | stable)
         if rest.size == 0:
             continue
-        g = np.array([pair(couplings[j]) for j in rest])
+        g = np.array([couplings[j].gains for j in rest])
         r = probe.radii(v.worst.environment, _values(v.worst, rest.size), gains=(g[:, 0], g[:, 1]))
         radius[rest] = np.maximum(radius[rest], r)
         broken = rest[r >= 1.0]
@@ -255,20 +284,19 @@ def stable_map(
     from ..model.device import Device
 
     _checks.instance("device", device, Device)
-    display = _checks.choice("display", display, ("impedance", "admittance"))
+    net = network(display)
     _checks.instance("family", family, Family)
     ratio = _checks.flag("ratio", ratio)
-    if ratio and display != "admittance":
+    if ratio and not net.needs_controller:
         raise InputError("ratio: the axis b_c/m_c belongs to the admittance display's map")
-    if display == "admittance":
+    if net.needs_controller:
         _checks.instance("controller", controller, PDController)
     name, _, unit = GAIN_NAMES[display]
-    gains = _axis(name, gains, unit, positive=display == "admittance")
+    # a coupling mass and its damper are positive; a spring or a damper may be 0
+    positive = not net.designs_largest
+    gains = _axis(name, gains, unit, positive=positive)
     second = _axis(
-        "ratio" if ratio else "b_c",
-        second,
-        "1/s" if ratio else "N·s/m",
-        positive=display == "admittance",
+        "ratio" if ratio else "b_c", second, "1/s" if ratio else "N·s/m", positive=positive
     )
     if gains.size * second.size > MAX_MAP_POINTS:
         raise InputError(
@@ -322,7 +350,7 @@ def default_jobs() -> int:
 def map_columns(maps) -> list:
     """The CSV columns of :func:`map_rows` (``--help`` lists them with their units)."""
     first = maps[0]
-    gain = "k_c_Npm" if first.display == "impedance" else "m_c_kg"
+    gain = network(first.display).gain_keys[0]
     return (
         [gain, "b_c_Nspm"]
         + (["ratio_per_s"] if first.ratio else [])

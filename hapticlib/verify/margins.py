@@ -37,21 +37,18 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
+from .. import _checks
 from .._numerics import round_down, sig
-from ..design.couplings import MassDamperCoupling, SpringDamperCoupling
+from ..design import couplings as _couplings  # noqa: F401 -- its networks register
+from ..design.network import NETWORKS, network
 from .latencies import MAX_LATENCY, Latency, latency
+from .oracle import LOCAL_BUDGET, LOCAL_STARTS, Oracle  # noqa: F401 -- re-exported
 from .search import (
     DEFAULT_FAMILY,
     Family,
-    _first_worst,
-    _Loops,
-    _refine,
-    termination_radii,
     verify,
 )
-from .terminations import Termination, _coords, _values
+from .terminations import Termination
 
 __all__ = [
     "GAIN_CAP",
@@ -73,133 +70,27 @@ MARGIN_RTOL = 1e-3
 MARGIN_DIGITS = 3
 #: The finest delay margin resolved, samples (a delay margin below it is printed as 0).
 DELAY_RESOLUTION = 1e-4
-#: How many seeds a local refinement starts from, and its budget of batches per start.
-LOCAL_STARTS = 2
-LOCAL_BUDGET = 20
 #: The first extra latency tried, samples (then doubled).
 _FIRST_DELAY = 0.125
+
+
+def _verbs(net) -> tuple:
+    """How the first gain moves toward instability, and back: ``("grow", "shrink")`` for a
+    stiffness, ``("shrink", "grow")`` for a mass."""
+    return ("grow", "shrink") if net.designs_largest else ("shrink", "grow")
+
+
 #: What a gain margin scales, by display (the convention, stated in the docs and --help).
 GAIN_CONVENTION = {
-    "impedance": "the factor by which k_c can grow, b_c fixed",
-    "admittance": "the factor by which m_c can shrink, b_c fixed",
+    d: f"the factor by which {net.gain_names[0]} can {_verbs(net)[0]}, {net.gain_names[1]} fixed"
+    for d, net in NETWORKS.items()
 }
 
 
 def scaled(display: str, coupling, g: float):
     """The coupling with its gain times ``g``: ``k_c g`` (impedance display) or ``m_c / g``
-    (admittance display), ``b_c`` fixed."""
-    if display == "impedance":
-        return SpringDamperCoupling(coupling.k_c * g, coupling.b_c)
-    return MassDamperCoupling(coupling.m_c / g, coupling.b_c)
-
-
-def _point(t: Termination) -> dict:
-    out = {"mass": t.mass, "damping": t.damping, "stiffness": t.stiffness}
-    for k in ("k_wall", "m_o", "k_o"):
-        if getattr(t, k) is not None:
-            out[k] = getattr(t, k)
-    return out
-
-
-def _termination(env: str, values: dict) -> Termination:
-    v = {k: float(x[0]) for k, x in values.items()}
-    return Termination(
-        v["mass"], v["damping"], v["stiffness"], env, v.get("k_wall"), v.get("m_o"), v.get("k_o")
-    )
-
-
-class Oracle:
-    """``stable(coupling, latency)`` in the exact loop against a family, by :func:`verify`; the
-    worst terminations found unstable so far (``seeds``) are tried first, so a coupling they
-    already break costs one batch of eigenvalues, not a search. Returns ``(stable, termination)``:
-    the worst termination found (a seed that breaks it, or the verification's worst)."""
-
-    def __init__(
-        self,
-        chain,
-        display,
-        controller=None,
-        family=DEFAULT_FAMILY,
-        seeds=(),
-        velocity=None,
-        actuator_lag=0.0,
-    ):
-        self.chain, self.display, self.controller, self.family = chain, display, controller, family
-        #: The loop's velocity filter and actuator lag (fixed: the margins move the gain and the
-        #: latency only).
-        self.loop = {"velocity": velocity, "actuator_lag": actuator_lag}
-        self.seeds = []
-        for s in seeds:
-            self.add(s)
-        self.verifications = 0
-
-    def _local(self, coupling, lat, r):
-        """The refinement of :func:`~hapticlib.verify.search.verify` started from the
-        :data:`LOCAL_STARTS` seeds nearest to instability here, without the grid: the worst
-        termination moves little from one coupling to the next, so this usually finds the
-        instability a full verification would, at a fraction of its cost. It moves within the
-        ranges the verification's own refinement moves in (so only for a family that refines,
-        ``starts > 0``). A termination with radius >= 1 (a real counterexample), or ``None``."""
-        loops = _Loops(
-            self.chain,
-            self.display,
-            coupling,
-            self.controller,
-            lat,
-            self.loop["velocity"],
-            self.loop["actuator_lag"],
-        )
-        order = np.argsort(-np.nan_to_num(r, nan=0.0), kind="stable")[:LOCAL_STARTS]
-        for i in order:
-            seed = self.seeds[int(i)]
-            env = seed.environment
-            u, rr = _refine(loops, env, _coords(env, _point(seed)), float(r[i]), LOCAL_BUDGET)
-            if rr >= 1.0:
-                return _termination(env, _values(env, u[None]))
-        return None
-
-    def add(self, term: Termination) -> None:
-        if term not in self.seeds:
-            self.seeds.append(term)
-
-    def seed_radii(self, coupling, lat) -> tuple:
-        """The seeds' radii at ``coupling`` and the worst seed if one breaks it: ``(r, term)``
-        or ``(r, None)``; one batch of eigenvalues, no search (``r`` empty without seeds)."""
-        if not self.seeds:
-            return np.empty(0), None
-        r = termination_radii(
-            self.chain,
-            self.display,
-            coupling,
-            self.seeds,
-            controller=self.controller,
-            delay=lat,
-            **self.loop,
-        )
-        return r, (self.seeds[_first_worst(r)] if np.max(r) >= 1.0 else None)
-
-    def __call__(self, coupling, lat) -> tuple:
-        if self.seeds:
-            r, broken = self.seed_radii(coupling, lat)
-            if broken is not None:
-                return False, broken
-            t = self._local(coupling, lat, r) if self.family.starts else None
-            if t is not None:
-                self.add(t)
-                return False, t
-        self.verifications += 1
-        v = verify(
-            self.chain,
-            self.display,
-            coupling,
-            controller=self.controller,
-            delay=lat,
-            family=self.family,
-            **self.loop,
-        )
-        if not v.stable:
-            self.add(v.worst)
-        return v.stable, v.worst
+    (admittance display), ``b_c`` fixed (:meth:`Coupling.scaled`)."""
+    return _checks.instance("coupling", coupling, network(display)).scaled(g)
 
 
 @dataclass(frozen=True)
@@ -240,7 +131,9 @@ class Margins:
     note: str = ""
     broken_by: Termination | None = None
 
-    def as_dict(self) -> dict:
+    def to_dict(self) -> dict:
+        """The JSON the command line prints (:data:`~hapticlib.io.json_fields.JSON_FIELDS`)."""
+
         def term(t):
             return None if t is None else t.as_dict()
 
@@ -255,7 +148,8 @@ class Margins:
         }
 
     def describe_gain(self) -> str:
-        what = "k_c" if self.display == "impedance" else "m_c"
+        net = network(self.display)
+        what = net.gain_names[0]
         if self.gain_margin is None:
             return f"gain margin: none ({self.note})"
         g = self.gain_margin
@@ -266,11 +160,11 @@ class Margins:
                 if g >= 1
                 else f"gain margin below {g:.3g}: no {what} of the range is stable with this b_c"
             )
-        verb = "grow" if self.display == "impedance" else "shrink"
+        verb, back = _verbs(net)
         if g >= 1:
             head = f"gain margin {g:#.3g}: {what} can {verb} by a factor {g:#.3g} (b_c fixed)"
         else:
-            act = "shrink by" if self.display == "impedance" else "grow by"
+            act = f"{back} by"
             head = (
                 f"gain margin {g:#.3g} (below 1: unstable; {what} must {act} a factor "
                 f"{1 / g:#.3g}, b_c fixed)"
@@ -532,9 +426,9 @@ def margins(
 
 def _margins(oracle, display, coupling, lat, stable, worst, gain_bracket) -> Margins:
     note = ""
-    if display == "impedance" and coupling.k_c == 0:
+    if coupling.gains[0] == 0:  # a spring of none (a coupling mass is never 0)
         gm, gb, gt = None, False, None
-        note = "k_c = 0: no stiffness to scale"
+        note = f"{coupling.gain_names[0]} = 0: no stiffness to scale"
     else:
         gm, gb, gt = _gain(oracle, display, coupling, lat, stable, worst, gain_bracket)
     dm, db, dt, dnote = _delay(oracle, coupling, lat, stable, worst)
