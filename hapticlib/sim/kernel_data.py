@@ -4,7 +4,7 @@
 the arrays the loop carries from one chunk of samples to the next (updated in place, the
 **trial index innermost**: ``z[axis, i, trial]``). The names of the displays, environments and
 logged channels are the loop's indices: :data:`DISPLAYS`, :data:`SIM_ENVIRONMENTS`,
-:data:`CHANNEL_NAMES`. Plain Python, no numba.
+:data:`CHANNEL_NAMES`; :class:`Scratch` is the loop's own working arrays. Plain Python, no numba.
 """
 
 from __future__ import annotations
@@ -13,9 +13,22 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["Params", "State", "CHANNEL_NAMES", "ENERGY_CHANNELS", "DISPLAYS", "SIM_ENVIRONMENTS"]
+from ..design.network import NETWORKS
 
-DISPLAYS = ("impedance", "admittance")
+__all__ = [
+    "Params",
+    "State",
+    "CHANNEL_NAMES",
+    "ENERGY_CHANNELS",
+    "DISPLAYS",
+    "SIM_ENVIRONMENTS",
+    "DIVERGED_POSITION",
+    "Scratch",
+]
+
+#: The registered coupling networks' displays (:data:`hapticlib.design.network.NETWORKS`), in
+#: the order the compiled loop indexes its step rules by.
+DISPLAYS = tuple(NETWORKS)
 #: The simulator's virtual environments (section III): penalty walls, or a god-object held by
 #: constraints.
 SIM_ENVIRONMENTS = ("penalty", "constraint")
@@ -41,6 +54,12 @@ CHANNEL_NAMES = (
 #: The channels of the simulator's own energy balance (:mod:`hapticlib.verify.plant`): the loop
 #: computes them only where one of them is logged.
 ENERGY_CHANNELS = ("W_act", "W_hum", "E_dev", "D_dev")
+
+#: A trial whose handle or ``O_e`` leaves +-DIVERGED_POSITION metres (a thousand times the HBFD's
+#: workspace) has diverged: from then on its actuator is off and its virtual side frozen. The
+#: model has no actuator saturation; this cut-off keeps every number finite, however unstable
+#: the loop (an explicitly integrated god-object can run away on its own).
+DIVERGED_POSITION = 1e3
 
 
 class Params(NamedTuple):
@@ -124,3 +143,23 @@ class State(NamedTuple):
     vf_y: np.ndarray  # (2, nf, nb): its last outputs, m/s
     fa: np.ndarray  # (2, nb): the lagging actuator's force at the sample's start, N
     alive: np.ndarray  # (nb,): 1.0, or 0.0 once the trial has diverged (its actuator is cut off)
+
+
+class Scratch(NamedTuple):
+    """The working arrays of the loop over a block of ``nb`` trials (its own, not carried over
+    from one chunk of samples to the next): one trial's and one sample's."""
+
+    vd: np.ndarray  # (2,): the trial's measured velocity (first difference), m/s
+    vfb: np.ndarray  # (2,): its damper's filtered velocity less vd, m/s
+    fm: np.ndarray  # (2,): its load-cell reading, N
+    fd: np.ndarray  # (2,): its command, N
+    fw: np.ndarray  # (2,): the walls' force on its O_e, N
+    f_new: np.ndarray  # (2, nb): the commands that act over the sample, N
+    f_old: np.ndarray  # (2, nb): the older ones (over its first a_old), N
+    u1: np.ndarray  # (nb,): the Coulomb friction held over a phase, N
+    acc: np.ndarray  # (nb,): the device update across the trials
+    znew: np.ndarray  # (2n, nb): its new states
+    zone: np.ndarray  # (2n,): one trial's new state (the update trial by trial)
+    xn_old: np.ndarray  # (nb,): the actuator's position at a phase's start, m
+    wv: np.ndarray  # (nb,): the lagging actuator's force less the command, N
+    zeta: np.ndarray  # (2n + 5,): one trial's state and inputs (the energy's quadratic forms)

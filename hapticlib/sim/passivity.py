@@ -44,11 +44,8 @@ Two ports are observed (:data:`PORTS`):
 by default :data:`EPS_REL` of the energy exchanged (``sum |f . dx|``, the size of the rounding of
 a log stored to 7 significant digits) and at least :data:`EPS_MIN`.
 
-**The bounds.** For a virtual wall of stiffness ``K`` and damping ``B`` rendered from the encoder
-on a device of physical damping ``b`` sampled at ``T``: passive if ``b > K T / 2 + |B|``
-(Colgate and Schenkel 1997); with an encoder of resolution ``Delta`` and Coulomb friction ``f_c``
-at the device, passive if that holds and ``K <= 2 f_c / Delta`` (Abbott and Okamura 2005).
-These are conditions for passivity; a loop can be stable (and free of limit cycles) beyond them.
+**The bounds** of a sampled virtual wall in closed form (Colgate and Schenkel 1997, Abbott and
+Okamura 2005) are :mod:`hapticlib.sim.wall_bounds`'s, importable from here.
 
 References
 ----------
@@ -57,10 +54,6 @@ Robotics and Automation 18(1), 2002 (the observer and the controller; this proje
 the paper's text, so its equation numbers are not cited).
 J.-H. Ryu, Y. S. Kim, B. Hannaford, "Sampled- and continuous-time passivity and stability of
 virtual environments", IEEE Trans. Robotics 20(4), 2004 (not held here: cited for its subject).
-J.J. Abbott, A.M. Okamura, "Effects of position quantization and sampling rate on virtual-wall
-passivity", IEEE Trans. Robotics 21(5), 2005.
-J.E. Colgate, G.G. Schenkel, "Passivity of a class of sampled-data systems: application to
-haptic interfaces", J. Robotic Systems 14(1), 1997.
 """
 
 from __future__ import annotations
@@ -72,6 +65,8 @@ import numpy as np
 from .. import _checks
 from ..errors import InputError, InputTypeError
 from ..units import number
+from .port_energy import PAIRINGS, PORTS, _pair, port_work, quantization_bound, run_energy
+from .wall_bounds import abbott_okamura_limit, colgate_schenkel_limit
 
 __all__ = [
     "PORTS",
@@ -89,81 +84,10 @@ __all__ = [
     "run_energy",
 ]
 
-#: The ports a log can be observed at: the force channels (in order of preference), the
-#: position channels (the encoder's velocity or a position), the pairing and the simulator's
-#: ground truth.
-PORTS = {
-    "actuator": {
-        "forces": ("F_act", "F_cmd", "F_d"),
-        "positions": ("v_d", "x_d"),
-        "pairing": "held",
-        "truth": "W_act",
-    },
-    "human": {
-        "forces": ("F_meas",),
-        "positions": ("x_h",),
-        "pairing": "trapezoid",
-        "truth": "W_hum",
-    },
-}
-#: How a force is paired with the displacement of a sample.
-PAIRINGS = {
-    "held": "f(j) (x(j+1) - x(j)): the force held over sample j times its displacement",
-    "trapezoid": "(f(j) + f(j+1))/2 (x(j+1) - x(j)): a sampled force, by the trapezoid",
-}
 #: The default threshold below zero, relative to the energy exchanged at the port.
 EPS_REL = 1e-6
 #: The smallest default threshold, J.
 EPS_MIN = 1e-9
-
-
-def _pair(f, x, pairing: str):
-    f, x = np.asarray(f, dtype=float), np.asarray(x, dtype=float)
-    if f.shape != x.shape or f.ndim not in (1, 2) or f.shape[0] < 2:
-        raise InputError(
-            f"f and x must have the same shape (n,) or (n, axes), n >= 2; got {f.shape} and "
-            f"{x.shape}"
-        )
-    if not (np.isfinite(f).all() and np.isfinite(x).all()):
-        raise InputError("f and x must be finite (a run that diverged has no energy balance)")
-    _checks.choice("pairing", pairing, tuple(PAIRINGS))
-    dx = np.diff(x, axis=0)
-    fj = f[:-1] if pairing == "held" else 0.5 * (f[:-1] + f[1:])
-    p = fj * dx
-    return p if p.ndim == 1 else np.sum(p, axis=1)
-
-
-def port_work(f, x, pairing: str = "held") -> np.ndarray:
-    """``E(k) = sum_{j<k} f(j) . (x(j+1) - x(j))`` (module doc), J; ``E(0) = 0``.
-
-    Parameters
-    ----------
-    f : array_like, shape (n,) or (n, axes)
-        The force that acted over each sample, N (``"trapezoid"``: the force sampled at each).
-    x : array_like, same shape
-        The port's position at each sample, m.
-    pairing : {"held", "trapezoid"}
-        :data:`PAIRINGS`.
-
-    Returns
-    -------
-    ndarray, shape (n,)
-    """
-    return np.concatenate([[0.0], np.cumsum(_pair(f, x, pairing))])
-
-
-def quantization_bound(f, step: float) -> np.ndarray:
-    """The bound on ``|E(k) - W(k)|`` of a held force observed on positions rounded to ``step``
-    (m): ``step/2 (|f(0)| + |f(k-1)| + sum_{0<j<k} |f(j) - f(j-1)|)`` (summation by parts of
-    ``sum f(j) (e(j+1) - e(j))`` with ``|e| <= step/2``), J; shape ``(n,)`` (one axis) and 0 at
-    ``k = 0``."""
-    f = np.asarray(f, dtype=float)
-    step = _checks.number("step", step, "m", nonnegative=True)
-    if f.ndim != 1 or f.size < 2:
-        raise InputError(f"f must have shape (n,), n >= 2, got {f.shape}")
-    var = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(f)))])  # sum_{0<j<=k} |df|
-    out = 0.5 * step * (abs(f[0]) + np.abs(f) + var)
-    return np.concatenate([[0.0], out[:-1]])
 
 
 @dataclass(frozen=True)
@@ -241,8 +165,10 @@ class Observation:
             f"{number(self.disagreement, 2)} J of it"
         )
 
-    def as_dict(self) -> dict:
+    def to_dict(self) -> dict:  # the JSON the command line prints (hapticlib.io.json_fields)
         return asdict(self)
+
+    as_dict = to_dict  # the older name
 
 
 def _judge(t, E, exchanged, port, eps, **what) -> Observation:
@@ -483,45 +409,3 @@ def observe_table(
     start = float(rows[0, [columns.index(c) for c in logged]].sum()) if logged else 0.0
     obs = observe(t, f, x, port=port, eps=eps, pairing=spec["pairing"], start=start, truth=truth)
     return Observation(**{**obs.as_dict(), "force": force, "position": position})
-
-
-def colgate_schenkel_limit(b: float, B: float, T: float) -> float:
-    """The stiffest passive virtual wall ``K = 2 (b - |B|) / T`` (N/m) of ``b > K T/2 + |B|``
-    (Colgate and Schenkel 1997); 0 where ``|B| >= b``."""
-    b = _checks.number("b", b, "N·s/m", nonnegative=True)
-    B = _checks.number("B", B, "N·s/m")
-    T = _checks.number("T", T, "s", positive=True)
-    return max(0.0, 2.0 * (b - abs(B)) / T)
-
-
-def abbott_okamura_limit(coulomb: float, resolution: float) -> float:
-    """The stiffest virtual wall friction keeps passive under encoder quantization,
-    ``K = 2 f_c / Delta`` (N/m) (Abbott and Okamura 2005)."""
-    fc = _checks.number("coulomb", coulomb, "N", nonnegative=True)
-    delta = _checks.number("resolution", resolution, "m", positive=True)
-    return 2.0 * fc / delta
-
-
-def run_energy(result, trial: int = 0) -> dict:
-    """The energy at both ports of one simulated trial, observer and truth side by side (J, both
-    axes summed): ``{port: {observed_J, true_J, min_observed_J, min_true_J}}``, the ends of the
-    run and the lowest values. The run must have logged ``F_act``, ``v_d``, ``F_meas``, ``x_h``,
-    ``W_act`` and ``W_hum`` (:data:`hapticlib.sim.simulator.ENERGY_CHANNELS`)."""
-    out = {}
-    for port, spec in PORTS.items():
-        force = spec["forces"][0]
-        pos = spec["positions"][0]
-        f = np.stack([result.channel(force, a)[trial] for a in "xy"], axis=1)
-        x = np.stack([result.channel(pos, a)[trial] for a in "xy"], axis=1)
-        if pos == "v_d":
-            T = float(result.t[1] - result.t[0])
-            x = np.vstack([np.zeros((1, 2)), np.cumsum(x[1:] * T, axis=0)])
-        E = port_work(f, x, spec["pairing"])
-        W = sum(result.channel(spec["truth"], a)[trial] for a in "xy")
-        out[port] = {
-            "observed_J": float(E[-1]),
-            "true_J": float(W[-1]),
-            "min_observed_J": float(min(E.min(), 0.0)),
-            "min_true_J": float(min(W.min(), 0.0)),
-        }
-    return out

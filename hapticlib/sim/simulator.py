@@ -93,7 +93,7 @@ from ..errors import InputError
 from ..model.chain import stiffness_matrix
 from ..verify.plant import discrete_plant, energy_forms, lag_step
 from . import kernel
-from .trialsetup import DISPLAYS, ENVIRONMENTS, Setup, check_environment
+from .trialsetup import DISPLAYS, ENVIRONMENTS, Setup, check_environment, check_gains
 from .trialsetup import FORCE_RESOLUTION_RANGE as FORCE_RESOLUTION_RANGE
 from .trialsetup import MAX_FORCE_NOISE as MAX_FORCE_NOISE
 from .trialsetup import RESOLUTION_RANGE as RESOLUTION_RANGE
@@ -214,23 +214,6 @@ class Result:
             for name in self.channels
             for ax in ("x", "y")
         ]
-
-
-def _gains(setup: Setup, gains) -> np.ndarray:
-    """The gains as ``(nb, 2)`` floats, checked for the display."""
-    g = _checks.array("gains", gains, dtype=float)
-    if g.ndim == 1:
-        g = g[None, :]
-    if g.ndim != 2 or g.shape[1] != 2:
-        raise InputError(f"gains must have shape (2,) or (nb, 2), got {np.shape(gains)}")
-    if np.any(g < 0):
-        raise InputError(f"gains must be non-negative, got {g[np.argwhere(g < 0)[0][0]].tolist()}")
-    if setup.display == "impedance":
-        if np.any(g.sum(axis=1) == 0):
-            raise InputError("impedance display gains (k_c, b_c) cannot both be zero")
-    elif np.any(g <= 0):
-        raise InputError("admittance display gains (m_c, b_c) must be positive")
-    return g
 
 
 def _phases(setup: Setup):
@@ -355,6 +338,60 @@ def _channels(setup: Setup, channels) -> tuple:
     return names
 
 
+def _check_size(setup: Setup, nb: int, nchannels: int) -> None:
+    """A run of ``nb`` trials logging ``nchannels`` channels within :data:`MAX_SIM_WORK` and
+    :data:`MAX_LOG`."""
+    n = setup.device.n
+    N = setup.n_steps
+    steps = len(_phases(setup)[1])
+    work = float(nb) * N * steps * (2 * n) ** 2
+    if work > MAX_SIM_WORK:
+        raise InputError(
+            f"the run is too large: {nb} trials x {N} samples x {steps} device steps x (2 x {n} "
+            f"states)^2 = {work:.3g} operations, above the limit of {MAX_SIM_WORK:.3g}; shorten "
+            "the duration, or use fewer trials, sub-steps or masses"
+        )
+    if float(nb) * N * 2 * nchannels > MAX_LOG:
+        raise InputError(
+            f"the log is too large: {nb} trials x {N} samples x {2 * nchannels} columns, above "
+            f"{MAX_LOG:.3g} numbers; shorten the duration or use fewer trials"
+        )
+
+
+def _initial_state(setup: Setup, P: kernel.Params, nb: int) -> kernel.State:
+    """The compiled loop's state at the start of a run of ``nb`` trials: the device at rest at
+    ``setup.start``, the encoder read there, ``O_e`` on it, every buffer empty."""
+    n = setup.device.n
+    x0, y0 = float(setup.start[0]), float(setup.start[1])
+    q = setup.encoder_resolution
+    z = np.zeros((2, 2 * n, nb))
+    z[0, :n] = x0
+    z[1, :n] = y0
+    xenc_prev = np.zeros((2, nb))
+    xenc_prev[0] = q * np.floor(x0 / q + 0.5) if q > 0 else x0
+    xenc_prev[1] = q * np.floor(y0 / q + 0.5) if q > 0 else y0
+    xe = np.zeros((2, nb))
+    xe[0], xe[1] = x0, y0
+    lat = setup.delay
+    return kernel.State(
+        z=z,
+        xenc_prev=xenc_prev,
+        xe=xe,
+        ve=np.zeros((2, nb)),
+        cst=np.zeros((2, nb)),
+        ex=np.zeros((2, nb)),
+        cmd=np.zeros((2, nb, lat.whole + (lat.fraction > 0))),
+        envbuf=np.zeros((2, nb, lat.environment)),
+        energy=np.zeros((2, nb)),
+        f_act=np.zeros((2, nb)),
+        work=np.zeros((2, 3, nb)),
+        vf_x=np.zeros((2, P.vf_b.size, nb)),
+        vf_y=np.zeros((2, P.vf_b.size, nb)),
+        fa=np.zeros((2, nb)),
+        alive=np.ones(nb),
+    )
+
+
 def simulate(
     setup: Setup,
     gains,
@@ -369,9 +406,11 @@ def simulate(
     Parameters
     ----------
     setup : Setup
-    gains : array_like, shape (2,) or (nb, 2)
-        ``(k_c, b_c)`` in N/m and N·s/m for the impedance display, ``(m_c, b_c)`` in kg and
-        N·s/m for the admittance display.
+    gains : Coupling, list of Coupling, or array_like of shape (2,) or (nb, 2)
+        The couplings of the trials (the display's network,
+        :func:`hapticlib.design.network.network`), or their gains: ``(k_c, b_c)`` in N/m and
+        N·s/m for the impedance display, ``(m_c, b_c)`` in kg and N·s/m for the admittance
+        display.
     progress : bool, optional
         Show a tqdm progress bar; default: only when stderr is a terminal.
     chunk : int
@@ -391,59 +430,18 @@ def simulate(
         physical range).
     """
     _checks.instance("setup", setup, Setup)
-    g = _gains(setup, gains)
+    g = check_gains(setup, gains)
     names = _channels(setup, channels)
     chunk = _checks.integer("chunk", chunk, "a positive integer (samples)", low=1)
     if threads is None:
         threads = os.cpu_count() or 1
     threads = _checks.integer("threads", threads, "a positive integer", low=1)
-    dev = setup.device
-    T = dev.sample_time
-    n = dev.n
+    T = setup.device.sample_time
     nb = g.shape[0]
     N = setup.n_steps
-    steps = len(_phases(setup)[1])
-    work = float(nb) * N * steps * (2 * n) ** 2
-    if work > MAX_SIM_WORK:
-        raise InputError(
-            f"the run is too large: {nb} trials x {N} samples x {steps} device steps x (2 x {n} "
-            f"states)^2 = {work:.3g} operations, above the limit of {MAX_SIM_WORK:.3g}; shorten "
-            "the duration, or use fewer trials, sub-steps or masses"
-        )
-    if float(nb) * N * 2 * len(names) > MAX_LOG:
-        raise InputError(
-            f"the log is too large: {nb} trials x {N} samples x {2 * len(names)} columns, above "
-            f"{MAX_LOG:.3g} numbers; shorten the duration or use fewer trials"
-        )
+    _check_size(setup, nb, len(names))
     P = kernel_params(setup, names)
-    x0, y0 = float(setup.start[0]), float(setup.start[1])
-    q = setup.encoder_resolution
-    z = np.zeros((2, 2 * n, nb))
-    z[0, :n] = x0
-    z[1, :n] = y0
-    xenc_prev = np.zeros((2, nb))
-    xenc_prev[0] = q * np.floor(x0 / q + 0.5) if q > 0 else x0
-    xenc_prev[1] = q * np.floor(y0 / q + 0.5) if q > 0 else y0
-    xe = np.zeros((2, nb))
-    xe[0], xe[1] = x0, y0
-    lat = setup.delay
-    S = kernel.State(
-        z=z,
-        xenc_prev=xenc_prev,
-        xe=xe,
-        ve=np.zeros((2, nb)),
-        cst=np.zeros((2, nb)),
-        ex=np.zeros((2, nb)),
-        cmd=np.zeros((2, nb, lat.whole + (lat.fraction > 0))),
-        envbuf=np.zeros((2, nb, lat.environment)),
-        energy=np.zeros((2, nb)),
-        f_act=np.zeros((2, nb)),
-        work=np.zeros((2, 3, nb)),
-        vf_x=np.zeros((2, P.vf_b.size, nb)),
-        vf_y=np.zeros((2, P.vf_b.size, nb)),
-        fa=np.zeros((2, nb)),
-        alive=np.ones(nb),
-    )
+    S = _initial_state(setup, P, nb)
     log = np.zeros((N, 2 * len(names), nb))
     if progress is None:
         progress = sys.stderr.isatty()
@@ -474,7 +472,7 @@ def simulate(
         gains=g,
         t=np.arange(N) * T,
         log=log.transpose(2, 0, 1),
-        final_state=z.transpose(2, 0, 1),
+        final_state=S.z.transpose(2, 0, 1),
         diverged=S.alive == 0.0,
         channels=names,
     )

@@ -11,8 +11,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from .. import _checks, paper
 from ..design.couplings import PDController
+from ..design.network import NETWORKS, Coupling, network
 from ..design.velocity import DIFFERENCE, VelocityFilter, parse_velocity
 from ..errors import InputError, InputTypeError
 from ..model.device import Device
@@ -25,6 +28,7 @@ from .kernel_data import SIM_ENVIRONMENTS as ENVIRONMENTS
 __all__ = [
     "Setup",
     "check_environment",
+    "check_gains",
     "DISPLAYS",
     "ENVIRONMENTS",
     "RESOLUTION_RANGE",
@@ -34,7 +38,7 @@ __all__ = [
 
 #: The paper's names of the environments (section III): impedance (penalty) and admittance
 #: (constraint).
-_PAPER_NAMES = {"impedance": "penalty", "admittance": "constraint"}
+_PAPER_NAMES = {d: net.paper_environment for d, net in NETWORKS.items()}
 
 
 def check_environment(value) -> str:
@@ -151,7 +155,7 @@ class Setup:
         _checks.instance("grasp", self.grasp, Grasp)
         _checks.instance("after_release", self.after_release, Grasp)
         _checks.instance("intent", self.intent, Intent)
-        if self.display == "admittance":
+        if network(self.display).needs_controller:
             if self.controller is None:
                 raise InputError(
                     "controller: an admittance display needs a controller (PDController(k_p, k_d))"
@@ -241,3 +245,34 @@ class Setup:
     @property
     def n_steps(self) -> int:
         return int(round(self.duration / self.device.sample_time))
+
+
+def check_gains(setup: Setup, gains) -> np.ndarray:
+    """The gains of :func:`~hapticlib.sim.simulator.simulate`'s trials as ``(nb, 2)`` floats,
+    checked for the set-up's display: a coupling, a list of them, or their gains as an
+    array."""
+    net = network(setup.display)
+    one = not isinstance(gains, (list, tuple, np.ndarray))
+    couplings = [gains] if one else list(gains)
+    if couplings and all(isinstance(c, Coupling) for c in couplings):
+        for c in couplings:
+            if not isinstance(c, net):
+                raise InputError(
+                    f"gains: the {setup.display} display runs a {net.__name__}, got "
+                    f"{type(c).__name__}"
+                )
+        return np.array([c.gains for c in couplings], dtype=float)
+    g = _checks.array("gains", gains, dtype=float)
+    if g.ndim == 1:
+        g = g[None, :]
+    if g.ndim != 2 or g.shape[1] != 2:
+        raise InputError(f"gains must have shape (2,) or (nb, 2), got {np.shape(gains)}")
+    if np.any(g < 0):
+        raise InputError(f"gains must be non-negative, got {g[np.argwhere(g < 0)[0][0]].tolist()}")
+    names = ", ".join(net.gain_names)
+    if net.designs_largest:  # a spring and a damper: either may be 0, not both
+        if np.any(g.sum(axis=1) == 0):
+            raise InputError(f"{setup.display} display gains ({names}) cannot both be zero")
+    elif np.any(g <= 0):
+        raise InputError(f"{setup.display} display gains ({names}) must be positive")
+    return g

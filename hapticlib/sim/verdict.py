@@ -63,6 +63,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _checks, paper
+from ..design.network import network
 from ..errors import InputError
 from .simulator import Result
 
@@ -166,7 +167,8 @@ class Verdict:
             )
         return f"stable ({self.reason})"
 
-    def as_dict(self) -> dict:
+    def to_dict(self) -> dict:
+        """The JSON the command line prints (:data:`~hapticlib.io.json_fields.JSON_FIELDS`)."""
         return {
             "verdict": self.verdict,
             "stable": self.stable,
@@ -182,6 +184,8 @@ class Verdict:
             "threshold_m": self.threshold,
             "excite": self.excite or None,
         }
+
+    as_dict = to_dict  # the older name
 
 
 def _still() -> str:
@@ -322,27 +326,10 @@ def stability_verdict(
     _checks.instance("result", result, Result)
     s = result.setup
     T = s.device.sample_time
-    for name, v in (("after", after), ("counts", counts), ("quantization", quantization)):
-        _checks.number(name, v, nonnegative=True)
-    for name, v in (
-        ("window", window),
-        ("envelope", envelope),
-        ("growth_tol", growth_tol),
-        ("significance", significance),
-        ("highpass", highpass),
-    ):
-        _checks.number(name, v, positive=True)
     N = result.log.shape[1]
-    if not highpass < 0.5 / T:
-        raise InputError(
-            f"highpass must be below the Nyquist frequency {0.5 / T:g} Hz, got {highpass!r}"
-        )
-    need = verdict_span(T, after=after, window=window, highpass=highpass, envelope=envelope)
-    if need > N * T * (1.0 + 1e-9):
-        raise InputError(
-            f"the run is too short for the verdict: it needs {need:g} s (the event, the windows "
-            f"and the smoothing), the run has {N * T:g} s"
-        )
+    _check_options(
+        T, N, after, window, counts, quantization, envelope, growth_tol, significance, highpass
+    )
     nwin = max(2, int(round(window / T)))
     nenv = max(2, int(round(envelope / T)))
     pad = _pad(T, highpass)  # cut at each end, where the high-pass settles
@@ -373,13 +360,7 @@ def stability_verdict(
     moved = np.ptp(sig, axis=-1).max(axis=-1)
     still = moved <= EXCITED
     idle = [None] * still.size  # per trial: (channel, its values on x and y) if it never changed
-    # the controller's input: the encoder on the impedance display, the load cell on the
-    # admittance display (the coupling's input; the PD loop alone holds the device there)
-    watched = "v_d" if s.display == "impedance" else "F_meas"
-    if watched in result.channels and result.diverged is not None:  # the simulator's own run
-        f = np.stack([result.channel(watched, "x"), result.channel(watched, "y")], axis=1)
-        for b in np.flatnonzero(np.ptp(f, axis=-1).max(axis=-1) == 0.0):
-            idle[b] = (watched, tuple(float(x) for x in f[b, :, 0]))
+    _unchanged_input(result, idle)
     at_rest = "quantization level" if s.encoder_resolution > 0 else "at rest"
     out = []
     for b in range(env.shape[0]):
@@ -406,34 +387,83 @@ def stability_verdict(
                 )
             )
             continue
-        e = env[b]
-        half = slice(len(e) // 2, None)
-        sigma, se = _fit(t_env[half], e[half])
-        noise = significance * se if math.isfinite(se) else math.inf
-        grows = math.isfinite(sigma) and sigma > growth_tol and sigma > noise
-        decays = math.isfinite(sigma) and sigma < -growth_tol and -sigma > noise
-        if e[-1] <= level:
-            verdict, reason = "stable", at_rest
-        elif grows:
-            verdict, reason = "unstable", "growing"
-        elif decays and e[-1] <= e[: len(e) // 2 + 1].max():
-            verdict, reason = "stable", "decaying"
-        else:
-            verdict, reason = "limit cycle", "sustained"
-        axis = int(np.argmax(np.ptp(hp[b, :, -nwin:], axis=-1)))
-        freq = _frequency(hp[b, axis, -nwin:], T) if verdict == "limit cycle" else math.nan
-        stable = verdict == "stable"
+        tail = hp[b, :, -nwin:]
         out.append(
-            Verdict(
-                stable,
-                sigma,
-                reason,
-                bool(stable and late[b] <= thr),
-                float(late[b]),
-                verdict=verdict,
-                growth_se=se,
-                frequency_hz=freq,
-                **common,
+            _judged(
+                env[b], t_env, tail, float(late[b]), T, at_rest, growth_tol, significance, common
             )
         )
     return out
+
+
+def _check_options(
+    T, N, after, window, counts, quantization, envelope, growth_tol, significance, highpass
+) -> None:
+    """:func:`stability_verdict`'s options checked, and a run of ``N`` samples of ``T`` long
+    enough for them."""
+    for name, v in (("after", after), ("counts", counts), ("quantization", quantization)):
+        _checks.number(name, v, nonnegative=True)
+    for name, v in (
+        ("window", window),
+        ("envelope", envelope),
+        ("growth_tol", growth_tol),
+        ("significance", significance),
+        ("highpass", highpass),
+    ):
+        _checks.number(name, v, positive=True)
+    if not highpass < 0.5 / T:
+        raise InputError(
+            f"highpass must be below the Nyquist frequency {0.5 / T:g} Hz, got {highpass!r}"
+        )
+    need = verdict_span(T, after=after, window=window, highpass=highpass, envelope=envelope)
+    if need > N * T * (1.0 + 1e-9):
+        raise InputError(
+            f"the run is too short for the verdict: it needs {need:g} s (the event, the windows "
+            f"and the smoothing), the run has {N * T:g} s"
+        )
+
+
+def _unchanged_input(result: Result, idle: list) -> None:
+    """Mark in ``idle`` the trials whose controller never saw its input change: ``(channel, its
+    values on x and y)``. The input is the encoder on the impedance display, the load cell on
+    the admittance display (the coupling's input; the PD loop alone holds the device there);
+    only a run of the simulator's own (with its ``diverged``) says."""
+    watched = network(result.setup.display).reads
+    if watched in result.channels and result.diverged is not None:
+        f = np.stack([result.channel(watched, "x"), result.channel(watched, "y")], axis=1)
+        for b in np.flatnonzero(np.ptp(f, axis=-1).max(axis=-1) == 0.0):
+            idle[b] = (watched, tuple(float(x) for x in f[b, :, 0]))
+
+
+def _judged(e, t_env, tail, late, T, at_rest, growth_tol, significance, common) -> Verdict:
+    """The verdict of a trial that moved and did not diverge, from its envelope ``e`` (at times
+    ``t_env``), its high-passed oscillation over the last window ``tail`` (both axes) and that
+    window's peak-to-peak ``late``."""
+    level = common["level"]
+    half = slice(len(e) // 2, None)
+    sigma, se = _fit(t_env[half], e[half])
+    noise = significance * se if math.isfinite(se) else math.inf
+    grows = math.isfinite(sigma) and sigma > growth_tol and sigma > noise
+    decays = math.isfinite(sigma) and sigma < -growth_tol and -sigma > noise
+    if e[-1] <= level:
+        verdict, reason = "stable", at_rest
+    elif grows:
+        verdict, reason = "unstable", "growing"
+    elif decays and e[-1] <= e[: len(e) // 2 + 1].max():
+        verdict, reason = "stable", "decaying"
+    else:
+        verdict, reason = "limit cycle", "sustained"
+    axis = int(np.argmax(np.ptp(tail, axis=-1)))
+    freq = _frequency(tail[axis], T) if verdict == "limit cycle" else math.nan
+    stable = verdict == "stable"
+    return Verdict(
+        stable,
+        sigma,
+        reason,
+        bool(stable and late <= common["threshold"]),
+        late,
+        verdict=verdict,
+        growth_se=se,
+        frequency_hz=freq,
+        **common,
+    )
