@@ -15,7 +15,9 @@ printed digits.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -36,7 +38,16 @@ __all__ = [
     "impedance_report",
     "AdmittanceReport",
     "admittance_report",
+    "gain_fields",
 ]
+
+
+def gain_fields(coupling, controller=None) -> dict:
+    """A coupling's gains (and the PD loop's) as JSON fields: ``kc``, ``bc`` or ``kp``, ``kd``,
+    ``mc``, ``bc`` (:data:`hapticlib.io.json_fields.JSON_FIELDS`)."""
+    pd = {} if controller is None else {"kp": controller.k_p, "kd": controller.k_d}
+    names = (n.replace("_", "") for n in coupling.gain_names)
+    return {**pd, **dict(zip(names, coupling.gains, strict=True))}
 
 
 @dataclass(frozen=True)
@@ -62,6 +73,15 @@ class ZWidthFigures:
         ``inf`` where the error reaches the figure's own size."""
         value, err = abs(getattr(self, name)), getattr(self, f"{name}_error")
         return 0.0 if err == 0.0 else (err / value if err < value else float("inf"))
+
+    def to_dict(self) -> dict:
+        """``w0`` and each figure with its relative uncertainty (``None``: not resolved)."""
+        out = {"w0": self.w0}
+        for name in ("k_max", "b_min", "m_min"):
+            u = self.uncertainty(name)
+            out[name] = getattr(self, name)
+            out[f"{name}_uncertainty"] = u if math.isfinite(u) else None
+        return out
 
 
 def zwidth_figures(w, Z_min, Z_max, errors=None) -> ZWidthFigures:
@@ -138,6 +158,11 @@ class ImpedanceReport:
     figures: ZWidthFigures
     wmin: float
     n: int
+    equation: ClassVar[str] = "eq. 8"  # the haptic interface's conditions the verdict is of
+
+    def to_dict(self) -> dict:
+        """The verdict, the figures, the gains (:data:`~hapticlib.io.json_fields.JSON_FIELDS`)."""
+        return _report_dict(self, None)
 
 
 def impedance_report(
@@ -188,6 +213,19 @@ class AdmittanceReport:
     figures: ZWidthFigures
     wmin: float
     n: int
+    equation: ClassVar[str] = "eq. 20"
+
+    def to_dict(self) -> dict:
+        """As :meth:`ImpedanceReport.to_dict`, the PD loop's gains first."""
+        return _report_dict(self, self.controller)
+
+
+def _report_dict(rep, controller) -> dict:
+    return {
+        "unconditionally_stable": rep.unconditionally_stable,
+        **rep.figures.to_dict(),
+        **gain_fields(rep.coupling, controller),
+    }
 
 
 def admittance_report(

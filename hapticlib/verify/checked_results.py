@@ -1,6 +1,11 @@
 """What :mod:`hapticlib.verify.checked` returns: a design or a Z-width report with its checks,
 frozen (the precondition, the exact-loop verification, passivity), and what holds of it.
 
+Each serializes itself: ``to_dict()`` is the JSON object the command line prints (its fields
+are documented in one place, :data:`hapticlib.io.json_fields.JSON_FIELDS`; the command line
+writes ``inf`` and ``nan`` as null and adds the device's name), and ``summary(device)`` says it
+in words with its reasons (:mod:`hapticlib.verify.summaries`).
+
 :class:`CheckedDesign` and :class:`CheckedReport` (and the :class:`Precondition` and
 :class:`Passivity` they carry) are importable from :mod:`hapticlib.verify.checked`, which makes
 them.
@@ -12,8 +17,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..design.bounds import GRID_FIELDS
 from ..design.couplings import PDController
+from ..design.network import network
 from ..design.velocity import DIFFERENCE
+from . import summaries
 
 __all__ = [
     "Precondition",
@@ -23,6 +31,40 @@ __all__ = [
     "CheckedReport",
     "CheckedVerification",
 ]
+
+
+#: The fields of what a result may lack, null where it does (:func:`_fields`).
+_EMPTY = {
+    "margins": ("counterexample", "gain_margin", "gain_margin_beyond", "gain_margin_termination",
+                "delay_margin_samples", "delay_margin_beyond", "delay_margin_termination"),
+    "bound": GRID_FIELDS,  # the exact loop's design has no grid
+    "guarantee": ("guaranteed", "guarantee_method", "guarantee_converged", "guarantee_digits",
+                  "guarantee_reason"),
+    "searched": ("searched", "searched_family", "searched_reason"),
+}  # fmt: skip
+
+
+def _fields(result, what: str) -> dict:
+    """``result.to_dict()``, or the fields of ``what`` all null where there is no result."""
+    return dict.fromkeys(_EMPTY[what]) if result is None else result.to_dict()
+
+
+def _checks(res) -> dict:
+    """The fields every design and report carries: the precondition, passivity, the loop, the
+    exact-loop verification (null without one) and the margins (null where not verified)."""
+    v = res.verification
+    return {
+        **res.precondition.to_dict(),
+        **res.passivity.to_dict(),
+        "delay": res.delay.as_dict(),
+        "velocity": res.velocity.as_dict(),
+        "actuator_lag_s": float(res.actuator_lag),
+        "verified": res.verified,
+        "worst_radius": None if v is None else v.worst_radius,
+        "worst_termination": None if v is None else v.worst.as_dict(),
+        "checked": None if v is None else v.checked,
+        **_fields(res.margins, "margins"),
+    }
 
 
 def _verified(verification, margins) -> bool | None:
@@ -48,6 +90,9 @@ class Precondition:
     def of(cls, poles) -> Precondition:
         return cls(None if poles is None else float(np.max(np.abs(poles))))
 
+    def to_dict(self) -> dict:
+        return {"max_pole": self.max_pole, "precondition": self.holds}
+
 
 @dataclass(frozen=True)
 class Passivity:
@@ -57,6 +102,9 @@ class Passivity:
 
     passive: bool | None
     closed_form: bool | None = None
+
+    def to_dict(self) -> dict:
+        return {"passive": self.passive, "passive_closed_form": self.closed_form}
 
 
 @dataclass(frozen=True)
@@ -83,6 +131,13 @@ class Searched:
     family: str
     reason: str = ""
     bracket: tuple | None = None
+
+    def to_dict(self) -> dict:
+        return {
+            "searched": self.value,
+            "searched_family": self.family,
+            "searched_reason": self.reason,
+        }
 
 
 @dataclass(frozen=True)
@@ -184,6 +239,44 @@ class CheckedDesign:
         a model) and the exact-loop verification (where there is a chain)."""
         return self.feasible and self.precondition.holds is not False and self.verified is not False
 
+    def to_dict(self) -> dict:
+        """The design's JSON: what was asked, the value printed (``kc_max``, or ``mc_min`` and
+        ``bc_min``, by the coupling network's gains), the two claims, the bound's grid, the
+        checks."""
+        net = network(self.display)
+        first, second = (n.replace("_", "") for n in net.gain_names)
+        end = "_max" if net.designs_largest else "_min"
+        asked, c = dict(self.parameters or {}), self.coupling
+        gains = {first + end: self.value}
+        if net.gain_names[1] in asked:  # the second gain was given: it is printed as given
+            gains[second] = asked.pop(net.gain_names[1])
+        else:
+            gains[second + end] = None if c is None else c.gains[1]
+        gains.update(asked)
+        if self.controller is not None:
+            gains.update(kp=self.controller.k_p, kd=self.controller.k_d)
+        claims = {**_fields(self.guarantee, "guarantee"), **_fields(self.searched, "searched")}
+        claims = {  # kc_guaranteed, mc_searched, ...
+            (f"{first}_{k}" if k in ("guaranteed", "searched") else k): x for k, x in claims.items()
+        }
+        converged = self.bound is None or self.bound.converged
+        return {
+            "display": self.display,
+            "model": self.model,
+            "claim": self.claim if self.feasible else None,
+            "digits": self.digits if converged else None,
+            "feasible": self.feasible,
+            "hint": self.hint,
+            **gains,
+            **claims,
+            **_fields(self.bound if self.feasible else None, "bound"),
+            **_checks(self),
+        }
+
+    def summary(self, device) -> str:
+        """The design in words: what was asked, the two claims, the value, its checks."""
+        return summaries.design(self, device)
+
 
 @dataclass(frozen=True)
 class CheckedReport:
@@ -212,6 +305,14 @@ class CheckedReport:
             and self.verified is not False
         )
 
+    def to_dict(self) -> dict:
+        """The report's JSON: the verdict, the figures, the gains, the checks."""
+        return {"display": self.display, **self.report.to_dict(), **_checks(self)}
+
+    def summary(self, device) -> str:
+        """The report in words: the verdict, the figures, the checks."""
+        return summaries.report(self, device)
+
 
 @dataclass(frozen=True)
 class CheckedVerification:
@@ -224,3 +325,16 @@ class CheckedVerification:
     def stable(self) -> bool:
         """Stable against every termination searched, the margins' searches included."""
         return bool(_verified(self.verification, self.margins))
+
+    def to_dict(self) -> dict:
+        """The verification's JSON and the margins'; the command line adds the gains."""
+        return {
+            **self.verification.to_dict(),
+            **self.margins.to_dict(),
+            "stable": self.stable,
+            "display": self.margins.display,
+        }
+
+    def summary(self, device, gains: dict) -> str:
+        """The verification in words, the margins first (``gains``: the coupling's, shown)."""
+        return summaries.verification(self, device, gains)

@@ -121,6 +121,16 @@ class Guarantee:
     def exists(self) -> bool:
         return self.value is not None
 
+    def to_dict(self) -> dict:
+        """The JSON the command line prints (:data:`~hapticlib.io.json_fields.JSON_FIELDS`)."""
+        return {
+            "guaranteed": self.value,
+            "guarantee_method": self.method,
+            "guarantee_converged": self.converged,
+            "guarantee_digits": self.digits,
+            "guarantee_reason": self.reason,
+        }
+
     def claim(self) -> str:
         """What the number claims, in one phrase."""
         filtered = self.velocity != "the first difference"
