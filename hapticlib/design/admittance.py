@@ -175,6 +175,11 @@ class McBound(GridBound):
     bc_min: float
     equation: ClassVar[str] = "eq. (21)"  # the bound's, as the paper numbers it
 
+    @property
+    def value(self) -> float:
+        """The bound's answer, ``mc_min`` (kg)."""
+        return self.mc_min
+
 
 def mc_requirements(G, w, sample_time: float, ratio: float) -> np.ndarray:
     """Per-frequency smallest ``m_c`` meeting eq. (21) with ``b_c = ratio * m_c``, ``(nw,)``.

@@ -144,6 +144,11 @@ class KcBound(GridBound):
     kc_max: float
     equation: ClassVar[str] = "eq. (9)"  # the bound's, as the paper numbers it
 
+    @property
+    def value(self) -> float:
+        """The bound's answer, ``kc_max`` (N/m)."""
+        return self.kc_max
+
 
 def kc_bound(
     device: Device,

@@ -234,11 +234,11 @@ def _measured(g: Guarantee, device) -> Guarantee:
 
 def _from_bound(bound, safe_round, a: float) -> Guarantee:
     none = "no coupling meets the bound"
-    eq = "eq. (9)" if hasattr(bound, "kc_max") else "eq. (21)"
+    eq = bound.equation
     if not bound.feasible:
         return Guarantee(None, "llewellyn", True, None, none, bound, a, eq)
     digits = certified_digits(bound.uncertainty)
-    value = bound.kc_max if hasattr(bound, "kc_max") else bound.mc_min
+    value = bound.value
     if not np.isfinite(value) or value <= 0:
         return Guarantee(None, "llewellyn", True, None, none, bound, a, eq)
     shown = safe_round(value, digits)
