@@ -25,6 +25,13 @@ Run on demand (not collected by pytest)::
    the printed value verified again) against ``python -c "import numpy, scipy.linalg"``.
    Target: at most 10x (0.94 s, 3.6x, on 2026-12-24 at a load of 3 on the 2 cores: see
    ``benchmarks/README.md``).
+5. **Long chains on the sampled model** (issue 35, item 4). The sampled model's two-port and
+   measured force of a 256-mass chain against eq. (2)'s, on the same 10^4-point grid, timed in
+   turn. Target: at most 4x (the modes from the chain's tridiagonal structure in O(n^2), the
+   sum over blocks of frequencies: ``hapticlib.model.chain_modes``). The dense route it replaces
+   (the eigendecomposition of the 512 x 512 state matrix, an SVD, 2n x points temporaries) is
+   timed once beside it, with the two routes' largest difference relative to each response's
+   largest value.
 
 Times are the best of several repeats. Exit status 0 if every target is met, 1 otherwise.
 """
@@ -45,6 +52,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 from helpers import state_space  # noqa: E402  (the tests' independent python-control model)
 
+import hapticlib.model.discretize as discretize  # noqa: E402
 from hapticlib.model.device import Device, hbfd  # noqa: E402
 from hapticlib.model.kinds import discrete_twoport  # noqa: E402
 from hapticlib.model.zdomain import backward_difference, frequency_grid  # noqa: E402
@@ -54,12 +62,36 @@ TARGET_CONTROL = 150.0
 TARGET_CHAIN = 12.0
 TARGET_STARTUP = 1.0
 TARGET_DESIGN = 10.0
+TARGET_SAMPLED = 4.0
+N_LONG = 256
 
 
 def best_s(fn, repeat=7):
     timer = timeit.Timer(fn)
     number, _ = timer.autorange()
     return min(timer.repeat(repeat=repeat, number=number)) / number
+
+
+def in_turn_s(fns, repeat=7):
+    """The best time of each function, the functions timed in turn (each round times each once),
+    so that a change of the machine's speed meets them alike."""
+    timers = [timeit.Timer(fn) for fn in fns]
+    numbers = [t.autorange()[0] for t in timers]
+    best = [float("inf")] * len(fns)
+    for _ in range(repeat):
+        for i, (t, k) in enumerate(zip(timers, numbers, strict=True)):
+            best[i] = min(best[i], t.timeit(number=k) / k)
+    return best
+
+
+def dense_sampled(device, w):
+    """The sampled model through the dense eigendecomposition, whatever the chain's length."""
+    saved = discretize.MODES_MIN_MASSES
+    discretize.MODES_MIN_MASSES = 10**9
+    try:
+        return discrete_twoport(device, w, model="sampled")
+    finally:
+        discretize.MODES_MIN_MASSES = saved
 
 
 def control_route(device, w):
@@ -114,6 +146,20 @@ def main() -> int:
     t64 = best_s(lambda: discrete_twoport(c64, w))
     r2 = t64 / t4
 
+    long = chain(N_LONG)
+    t_long_eq2, t_long_sampled = in_turn_s(
+        [lambda: discrete_twoport(long, w), lambda: discrete_twoport(long, w, model="sampled")]
+    )
+    r5 = t_long_sampled / t_long_eq2
+    t0 = time.perf_counter()
+    Yd, Fmd = dense_sampled(long, w)
+    t_dense = time.perf_counter() - t0
+    Ys, Fms = discrete_twoport(long, w, model="sampled")
+    agree = max(
+        np.max(np.abs(Ys[:, :, 1] - Yd[:, :, 1]) / np.abs(Yd[:, :, 1]).max(axis=0)),
+        np.max(np.abs(Fms[:, 1] - Fmd[:, 1])) / np.abs(Fmd[:, 1]).max(),
+    )
+
     py = sys.executable
     t_base = process_s([py, "-c", "import numpy, scipy.linalg"])
     t_numpy, t_start, pairs = [], [], []
@@ -142,6 +188,7 @@ def main() -> int:
         r2 <= TARGET_CHAIN,
         r3 <= TARGET_STARTUP,
         r4 <= TARGET_DESIGN,
+        r5 <= TARGET_SAMPLED,
     ]
     print(f"python-control {control.__version__}, numpy {np.__version__}; {N} grid points")
     print(
@@ -162,6 +209,12 @@ def main() -> int:
         f"4. 'design impedance' process (exact loop) {t_design * 1e3:.0f} ms: {r4:.1f}x 'import "
         f"numpy, scipy.linalg' ({t_base * 1e3:.0f} ms; target <= {TARGET_DESIGN:g}x): "
         f"{'yes' if ok[3] else 'NO'}"
+    )
+    print(
+        f"5. {N_LONG}-mass chain, sampled model {t_long_sampled * 1e3:.0f} ms, eq. (2) "
+        f"{t_long_eq2 * 1e3:.0f} ms: {r5:.1f}x (target <= {TARGET_SAMPLED:g}x): "
+        f"{'yes' if ok[4] else 'NO'}; the dense route {t_dense:.2f} s (once), the routes agree "
+        f"to {agree:.1e} of each response's largest value"
     )
     return 0 if all(ok) else 1
 

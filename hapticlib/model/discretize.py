@@ -49,6 +49,13 @@ force ``F_meas`` (eq. 27), which the admittance display needs.
   ``Y21`` and ``Y22`` by about ``ωT/2``: the half-sample lag of a first difference against a
   velocity, and the exact hold against the approximate one.
 
+  The exact hold is a sum over the chain's modes. A chain of fewer than 16 masses
+  (:data:`~hapticlib.model.chain_modes.MODES_MIN_MASSES`; the book's have 1 to 8) takes them
+  from a dense eigendecomposition of its state matrix (:func:`~hapticlib.model.zdomain.
+  zoh_columns`); a longer one from its tridiagonal structure (:mod:`hapticlib.model.
+  chain_modes`), in O(n²) once, then O(n) a frequency over blocks of frequencies, as eq. (2)'s
+  recursion.
+
 References
 ----------
 N. J. Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd ed., SIAM 2002, sec. 9.5
@@ -73,6 +80,7 @@ from .chain import (
     state_matrix,
     stiffness_matrix,
 )
+from .chain_modes import MODES_MIN_MASSES, chain_zoh_columns
 from .zdomain import MODELS, actuator_realization, backward_difference, mapped_poles, zoh_columns
 
 if TYPE_CHECKING:
@@ -133,12 +141,15 @@ def compliance(device: Device, s) -> np.ndarray:
 _PIVOT_FLOOR = 1e-8
 
 
-def _columns(device: Device, s: np.ndarray, rows: int, imaginary: bool = False):
+def _columns(
+    device: Device, s: np.ndarray, rows: int, imaginary: bool = False, actuator: bool = True
+):
     """Positions per input from the columns ``H e_1`` and ``-H e_n`` of the compliance.
 
     Returns ``(x, y, x_last, y_last)``: ``x`` and ``y`` ``(rows, ns)``, the positions of masses
     ``0 .. rows - 1`` per ``F_h`` and per ``F_d``; ``x_last`` and ``y_last`` ``(ns,)``, the
-    actuator mass's (``rows = n`` keeps every mass).
+    actuator mass's (``rows = n`` keeps every mass). Without ``actuator``, ``y`` and ``y_last``
+    are None and their recursion is not run (the sampled model of a long chain replaces them).
 
     The chain's equations, solved by the recursion of its dynamic stiffnesses (a continued
     fraction, O(n) per frequency, vectorized over ``s``). With ``c_i = k_i + b_i s`` the
@@ -199,6 +210,14 @@ def _columns(device: Device, s: np.ndarray, rows: int, imaginary: bool = False):
         for i in range(keep - 1):
             np.multiply(r[i], x[i], out=x[i + 1])
         x_last = x[keep - 1] * tail_r if keep < n else x[n - 1]
+    if not actuator:
+        bad |= ~np.isfinite(x.sum(axis=0) + x_last)
+        if np.any(bad):
+            H = compliance(device, s[bad])
+            x[:, bad] = H[:, :keep, 0].T
+            x_last[bad] = H[:, -1, 0]
+        return x, None, x_last, None
+    with np.errstate(all="ignore"):
         t = [None] * (keep - 1)  # t_i for i < keep - 1
         tail_t = np.ones(ns, dtype=complex)
         W = m[0] * s2
@@ -316,6 +335,9 @@ def chain_twoport(
         measured_force_row(device, e, sign)  # checks element and sign
     Y = np.empty((w.size, 2, 2), dtype=complex)
     Fm = np.empty((w.size, 2), dtype=complex) if measured_force else None
+    # the sampled model replaces the actuator column: a long chain's (which the modes give, see
+    # _sampled_columns) is not computed by eq. (2)'s rule first
+    actuator = model != "sampled" or device.n < MODES_MIN_MASSES
     for k in range(0, w.size, _BLOCK):  # blocks of frequencies stay in the cache
         _twoport_block(
             device,
@@ -325,6 +347,7 @@ def chain_twoport(
             int(e),
             float(sign),
             model == "sampled",
+            actuator,
         )
     if model == "sampled":
         _sampled_columns(device, w, Y, Fm, int(e), float(sign))
@@ -333,13 +356,23 @@ def chain_twoport(
 
 def _sampled_columns(device: Device, w, Y, Fm, e: int, sign: float) -> None:
     """Overwrite eq. (2)'s ``Y12``, ``Y22`` and ``F_meas/F_d`` with the sampled model's (exact
-    ZOH)."""
+    ZOH).
+
+    A chain of :data:`~hapticlib.model.chain_modes.MODES_MIN_MASSES` masses or more takes its
+    modes from the tridiagonal structure (:func:`~hapticlib.model.chain_modes.chain_zoh_columns`:
+    O(n²) for the modes, the sum over blocks of frequencies), a shorter one, or one whose modes
+    fail that route's checks, the dense eigendecomposition of the state matrix
+    (:func:`~hapticlib.model.zdomain.zoh_columns`), whose results the book's data hold."""
     T = device.sample_time
     bd = backward_difference(w, T)
-    cx, cv = measured_force_row(device, e, sign) if Fm is not None else (None, None)
-    G = zoh_columns(
-        state_matrix(device), input_matrix(device)[:, 1], _output_rows(device, cx, cv), T, w
-    )
+    G = None
+    if device.n >= MODES_MIN_MASSES:  # a long chain: its modes in O(n^2), the sum in blocks
+        G = chain_zoh_columns(device, w, e if Fm is not None else None, sign)
+    if G is None:  # the dense eigendecomposition of the state matrix
+        cx, cv = measured_force_row(device, e, sign) if Fm is not None else (None, None)
+        G = zoh_columns(
+            state_matrix(device), input_matrix(device)[:, 1], _output_rows(device, cx, cv), T, w
+        )
     Y[:, 0, 1] = G[0]  # v_h per F_d, exact ZOH
     Y[:, 1, 1] = -bd * G[1]  # -v_d per F_d with v_d the first difference of the sampled x_d
     if Fm is not None:
@@ -363,10 +396,19 @@ _BLOCK = 1024
 
 
 def _twoport_block(
-    device: Device, w, Y, Fm, e: int, sign: float, measured_velocity: bool = False
+    device: Device,
+    w,
+    Y,
+    Fm,
+    e: int,
+    sign: float,
+    measured_velocity: bool = False,
+    actuator: bool = True,
 ) -> None:
     """Eq. (2) (and the measured force) on one block of frequencies, into ``Y`` and ``Fm``; with
-    ``measured_velocity``, ``Y21`` of the sampled model (the first difference of ``x_d``)."""
+    ``measured_velocity``, ``Y21`` of the sampled model (the first difference of ``x_d``);
+    without ``actuator``, the human column only (``Y[:, :, 1]`` and ``Fm[:, 1]`` left as they
+    are, for the sampled model to fill)."""
     T = device.sample_time
     half = 0.5 * w * T
     s = 1j * (2.0 / T) * np.tan(half)  # Tustin's s on the unit circle
@@ -376,11 +418,14 @@ def _twoport_block(
     bd.real = 2.0 * np.sin(half) ** 2 / T
     bd.imag = np.sin(2.0 * half) / T
     # positions per F_h and per F_d: the handle's, the masses above the load cell, the actuator's
-    x, y, x_last, y_last = _columns(device, s, e + 1 if Fm is not None else 1, imaginary=True)
+    x, y, x_last, y_last = _columns(
+        device, s, e + 1 if Fm is not None else 1, imaginary=True, actuator=actuator
+    )
     np.multiply(s, x[0], out=Y[:, 0, 0])  # Tustin of Y(s), human column
     np.multiply(-bd if measured_velocity else -s, x_last, out=Y[:, 1, 0])
-    np.multiply(y[0], bd, out=Y[:, 0, 1])  # Tustin of Y(s)/s, times (z-1)/(Tz)
-    np.multiply(-y_last, bd, out=Y[:, 1, 1])
+    if actuator:
+        np.multiply(y[0], bd, out=Y[:, 0, 1])  # Tustin of Y(s)/s, times (z-1)/(Tz)
+        np.multiply(-y_last, bd, out=Y[:, 1, 1])
     if Fm is None:
         return
     # The force in element e is what accelerates the masses above it (no ground damper there):
@@ -389,7 +434,8 @@ def _twoport_block(
     m_above = np.asarray(device.masses[: e + 1])[:, None]
     s2 = s * s
     Fm[:, 0] = sign * (1.0 - s2 * (m_above * x[: e + 1]).sum(axis=0))
-    Fm[:, 1] = sign * (-s * (m_above * y[: e + 1]).sum(axis=0)) * bd
+    if actuator:
+        Fm[:, 1] = sign * (-s * (m_above * y[: e + 1]).sum(axis=0)) * bd
 
 
 def discrete_admittance(device: Device, w, model: str = "eq2") -> np.ndarray:
