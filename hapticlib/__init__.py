@@ -11,16 +11,19 @@ Layers, each importing only from the layers above it in this list:
   device (chain, state-space model, measured response) answers :mod:`~hapticlib.model.kinds`;
   :mod:`~hapticlib.model.zdomain` holds what needs no device; :mod:`~hapticlib.model.human` the
   hand that holds it (a passive grasp, a scripted intent);
-* :mod:`hapticlib.design` -- :mod:`~hapticlib.design.couplings` (eqs. 3–6, 13, 15–18, 30),
-  :mod:`~hapticlib.design.impedance` (eqs. 7–12), :mod:`~hapticlib.design.admittance`
-  (eqs. 14, 19–24), :mod:`~hapticlib.design.zwidth` (Fig. 6 figures and reports);
+* :mod:`hapticlib.design` -- :mod:`~hapticlib.design.couplings` (eqs. 3–6, 13, 15–18, 30;
+  their step rules in :mod:`~hapticlib.design.steps`), registered as one protocol by
+  :mod:`~hapticlib.design.network`; :mod:`~hapticlib.design.impedance` (eqs. 7–12),
+  :mod:`~hapticlib.design.admittance` (eqs. 14, 19–24), :mod:`~hapticlib.design.zwidth` (Fig. 6
+  figures and reports);
 * :mod:`hapticlib.verify` -- the exact sampled loop and what is verified in it:
   :mod:`~hapticlib.verify.latencies`, :mod:`~hapticlib.verify.plant` (the exact discrete plant),
   :mod:`~hapticlib.verify.loop`, :mod:`~hapticlib.verify.terminations`,
   :mod:`~hapticlib.verify.search` (a search of passive terminations),
   :mod:`~hapticlib.verify.exact` (closed-form anchors), :mod:`~hapticlib.verify.checked` (the
-  verified designs, with :mod:`~hapticlib.verify.guarantee`, :mod:`~hapticlib.verify.margins`
-  and :mod:`~hapticlib.verify.maps`);
+  verified designs, one driver over each display's :mod:`~hapticlib.verify.problems`, with
+  :mod:`~hapticlib.verify.guarantee`, :mod:`~hapticlib.verify.margins` and
+  :mod:`~hapticlib.verify.maps`);
 * :mod:`hapticlib.sim` -- the time-domain stand-in for the experiments, on the plant and
   latencies of :mod:`hapticlib.verify`: :mod:`~hapticlib.sim.environment` (eq. 29, god-object),
   :mod:`~hapticlib.sim.kernel`, :mod:`~hapticlib.sim.simulator`, :mod:`~hapticlib.sim.verdict`,

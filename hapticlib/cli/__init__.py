@@ -26,28 +26,28 @@
 The verbs are a table (:data:`VERBS`, :mod:`hapticlib.cli.verbs`): each reads its input, calls
 the library (which owns the checks: :mod:`hapticlib.verify.checked` verifies every design it
 returns) and prints the result's own ``to_dict()`` with ``--json`` (every field listed in
-:mod:`hapticlib.cli.fields` and in the verb's ``--help``), its summary
-(:mod:`hapticlib.cli.text`) otherwise. Exit status: 0 every check held, 1 one failed (unstable, not
-verified, no coupling; a differing log; a trial not shown stable, a limit cycle or one nothing
-excited, which has no verdict), 2 bad input -- one line on stderr (a JSON object with
-``--json``), never a traceback for a refused input; a bug is a traceback. A bad input exits 2
-whatever the state of the streams (with stderr on a full disk the line is lost, the status is
-not); a result, ``--help`` or ``--version`` that cannot be written to a full standard output
-exits 2 with one line on stderr that names it. No option is taken by an abbreviation (``--js``
-is refused, not read as ``--json``). Every control character a message or a result would send
-to the terminal (an escape sequence in a path) is written as an escape.
+:mod:`hapticlib.cli.fields` and in the verb's ``--help``), its own ``summary()`` otherwise,
+through :mod:`hapticlib.io.streams` (a closed or full stream, a control character). Exit status:
+0 every check held, 1 one failed (unstable, not verified, no coupling; a differing log; a trial
+not shown stable, a limit cycle or one nothing excited, which has no verdict), 2 bad input --
+one line on stderr (a JSON object with ``--json``), never a traceback for a refused input; a
+bug is a traceback. A bad input exits 2 whatever the state of the streams (with stderr on a
+full disk the line is lost, the status is not); a result, ``--help`` or ``--version`` that
+cannot be written to a full standard output exits 2 with one line on stderr that names it. No
+option is taken by an abbreviation (``--js`` is refused, not read as ``--json``). Every control
+character a message or a result would send to the terminal (an escape sequence in a path) is
+written as an escape.
 """
 
 from __future__ import annotations
 
 import contextlib
 import json
-import math
-import os
 import sys
 import warnings
 
 from ..errors import HapticlibError
+from ..io.streams import discard, emit, finite, one_line, os_message, printable_lines, stream_error
 from .parser import UsageError, build_parser
 from .verbs import VERBS
 
@@ -55,58 +55,6 @@ __all__ = ["main", "VERBS", "UsageError", "EXIT_OK", "EXIT_FAILED", "EXIT_USAGE"
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports Ctrl-C
-
-
-def _finite(v):
-    """JSON has no inf or nan: such values are written as null (also inside nested objects)."""
-    if isinstance(v, float):
-        return v if math.isfinite(v) else None
-    if isinstance(v, dict):
-        return {k: _finite(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_finite(x) for x in v]
-    return v
-
-
-def _emit(stream, text: str) -> None:
-    """Print to a stream that may be closed (``| head``) or full (``> /dev/full``) without a
-    traceback: a reader that went away (:class:`BrokenPipeError`) is nothing more to say and no
-    one to say it to; any other failure to write is raised again as an :class:`OSError` that
-    names the stream (``standard output``), after the stream is pointed at ``/dev/null`` so that
-    the interpreter's own flush at exit does not fail again."""
-    try:
-        print(text, file=stream, flush=True)
-    except OSError as exc:
-        _discard(stream)
-        if isinstance(exc, BrokenPipeError):
-            return
-        raise _stream_error(stream, exc) from None
-
-
-def _discard(stream) -> None:
-    """Point ``stream``'s file descriptor at ``/dev/null`` and drop what its buffer holds."""
-    with contextlib.suppress(OSError, ValueError, AttributeError):
-        os.dup2(os.open(os.devnull, os.O_WRONLY), stream.fileno())
-    with contextlib.suppress(OSError, ValueError, AttributeError):
-        stream.flush()  # the buffered rest goes to /dev/null now
-
-
-def _stream_error(stream, exc: OSError) -> OSError:
-    """The failure to write ``stream``, as an :class:`OSError` whose message names it."""
-    if stream is sys.stdout or stream is sys.__stdout__:
-        name = "standard output"
-    elif stream is sys.stderr or stream is sys.__stderr__:
-        name = "standard error"
-    else:
-        name = {1: "standard output", 2: "standard error"}.get(_fileno(stream), "the output")
-    return OSError(exc.errno, f"cannot write to {name}: {exc.strerror or exc}")
-
-
-def _fileno(stream):
-    try:
-        return stream.fileno()
-    except (OSError, ValueError, AttributeError):
-        return None
 
 
 def main(argv=None) -> int:
@@ -123,9 +71,9 @@ def main(argv=None) -> int:
             args = _parse(parser, argv)
             out, text, held = VERBS[args.verb](args)
         if want_json:
-            _emit(sys.stdout, json.dumps(_finite(out), allow_nan=False))
+            emit(sys.stdout, json.dumps(finite(out), allow_nan=False))
         else:
-            _emit(sys.stdout, _printable_lines(text))
+            emit(sys.stdout, printable_lines(text))
         return EXIT_OK if held else EXIT_FAILED
     except KeyboardInterrupt:
         return _error(
@@ -150,7 +98,7 @@ def main(argv=None) -> int:
         HapticlibError,
         OSError,
     ) as exc:  # a refused input, or the system's refusal; anything else is a bug
-        return _error(_os_message(exc) if isinstance(exc, OSError) else str(exc), want_json)
+        return _error(os_message(exc) if isinstance(exc, OSError) else str(exc), want_json)
 
 
 def _parse(parser, argv):
@@ -159,56 +107,23 @@ def _parse(parser, argv):
     try:
         return parser.parse_args(argv)
     except OSError as exc:
-        _discard(sys.stdout)
+        discard(sys.stdout)
         if isinstance(exc, BrokenPipeError):  # the reader took what it wanted (``| head``)
             raise SystemExit(EXIT_OK) from None
-        raise _stream_error(sys.stdout, exc) from None
-
-
-def _os_message(exc: OSError) -> str:
-    """The system's refusal in words, with the file it concerns: ``o.csv: No space left on
-    device`` rather than ``[Errno 28] No space left on device``."""
-    from .._checks import printable
-
-    text = exc.strerror or str(exc)
-    if exc.filename is not None and printable(exc.filename) not in text:
-        where = printable(exc.filename)
-        if exc.filename2 is not None:
-            where += f" -> {printable(exc.filename2)}"
-        return f"{where}: {text}"
-    return text
+        raise stream_error(sys.stdout, exc) from None
 
 
 def _error(message: str, want_json: bool, status: int = EXIT_USAGE) -> int:
     """Say ``message`` on stderr (one line; a JSON object with ``--json``) and return ``status``,
     whether or not stderr can be written: a bad input exits 2 whatever the state of the
     streams."""
-    message = _one_line(message)
+    message = one_line(message)
     with contextlib.suppress(OSError):
-        _emit(
+        emit(
             sys.stderr,
             json.dumps({"error": message, "status": status}) if want_json else f"error: {message}",
         )
     return status
-
-
-def _printable_lines(text: str) -> str:
-    """A verb's text with any control character but its line breaks (an escape sequence in a
-    path it echoes) written as an escape: nothing raw reaches the terminal."""
-    from .._checks import printable
-
-    return "\n".join(printable(line) for line in text.split("\n"))
-
-
-def _one_line(text: str) -> str:
-    """``text`` on one line (its line breaks and tabs as spaces) with any other control
-    character (an escape sequence from a path, a NUL) written as an escape, so that nothing raw
-    reaches the terminal."""
-    from .._checks import printable
-
-    for c in "\r\n\t\x0b\x0c":
-        text = text.replace(c, " ")
-    return " ".join(printable(text).split())
 
 
 def _numeric_options(args) -> str:

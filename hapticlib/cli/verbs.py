@@ -1,8 +1,9 @@
 """The verbs of the command line, a table (:data:`VERBS`): each reads its input, calls the library
 (which owns the checks: :mod:`hapticlib.verify.checked` verifies every design it returns) and
 returns ``(json, text, held)``: the result's own ``to_dict()`` (the fields
-:data:`hapticlib.io.json_fields.JSON_FIELDS` lists), its summary (:mod:`hapticlib.cli.text`) and
-whether every check held.
+:data:`hapticlib.io.json_fields.JSON_FIELDS` lists), its own ``summary()`` (the owner's text:
+:mod:`hapticlib.verify.summaries`, :meth:`hapticlib.io.scenario.Trial.summary`,
+:func:`hapticlib.report.regenerate.outcome_summary`, ...) and whether every check held.
 
 Each verb imports what it uses when it runs (numba only for simulate and experiments), so that a
 design starts as fast as numpy, and ``--help`` and ``--version`` import no numpy at all
@@ -145,39 +146,20 @@ def _refuse_the_books_record(out) -> None:
 
 
 def _response(args):
-    import numpy as np
-
-    from ..io.logs import atomic_write
-    from ..io.responsefile import response_csv_bytes
+    from ..io.responsefile import write_response
 
     out = args.out
     _refuse_the_books_record(out)
     device = _device_file(args).device
     _writable("--out", out, "response file", (args.device, "the device file"))
-    measured = device.kind == "measured"
-    model = "eq2" if measured else args.model
-    w = device.grid(args.wmin, args.n)
-    has_f = device.has_measured_force
-    Y, Fm = device.twoport(w, measured_force=has_f, model=model)
-    if not (np.all(np.isfinite(Y)) and (Fm is None or np.all(np.isfinite(Fm)))):
-        raise UsageError(f"{args.device}: the response is not finite on this grid")
-    atomic_write(out, response_csv_bytes(w, Y, Fm))
-    shown = "measured" if measured else model
-    info = {"device": device.name, "model": shown, "wmin": args.wmin, "n": int(w.size)}
-    info.update(out=out, measured_force=has_f)
-    txt = (
-        f"{device.name}: discrete two-port ({shown}) at {w.size} frequencies from {w[0]:.6g} to "
-        f"{w[-1]:.6g} rad/s written to "
-        f"{out}" + ("" if has_f else " (no load cell: no F_meas columns)")
+    res = write_response(
+        device, out, model=args.model, wmin=args.wmin, n=args.n, source=args.device
     )
-    return info, txt, True
+    return res.to_dict(), res.summary(), True
 
 
 def _simulate(args):
-    from ..design.network import network
-    from ..io.scenario import load_scenario, write_log_csv
-    from ..sim.passivity import run_energy
-    from . import text
+    from ..io.scenario import load_scenario
 
     out = args.out
     _refuse_the_books_record(out)
@@ -186,17 +168,8 @@ def _simulate(args):
     reads = [(scenario.source, "the scenario file")]
     reads.append((scenario.device_file, "the scenario's device file"))
     _writable("--out", out, "log", *((r, w) for r, w in reads if r in scenario.files()))
-    result, v = scenario.run(progress=None)
-    write_log_csv(result, out)
-    energy, samples, s = run_energy(result), result.log.shape[1], scenario.setup
-    names = network(s.display).gain_names
-    info = {"scenario": scenario.name, **v.to_dict(), "energy": energy, "samples": samples}
-    info.update(out=out, display=s.display, environment=s.environment)
-    info.update(zip(names, scenario.gains, strict=True))
-    info.update(duration=s.duration, after=scenario.verdict_after, window=scenario.verdict_window)
-    info.update(delay=s.delay.as_dict(), velocity=s.velocity.as_dict())
-    info["actuator_lag_s"] = float(s.actuator_lag)
-    return info, text.trial(scenario, v, samples, out, energy), v.stable
+    trial = scenario.trial(out, progress=None)
+    return trial.to_dict(), trial.summary(), trial.stable
 
 
 def _map(args):
@@ -205,9 +178,9 @@ def _map(args):
     from ..design.couplings import PDController
     from ..design.network import network
     from ..io.logs import atomic_write
+    from ..io.mapfile import map_csv_bytes
     from ..verify.loop import latency
-    from ..verify.maps import map_columns, stable_map
-    from . import text
+    from ..verify.maps import maps_dict, maps_summary, stable_map
 
     out = args.out
     _refuse_the_books_record(out)
@@ -240,11 +213,9 @@ def _map(args):
         for d in args.delay or [0.0]
     ]  # fmt: skip
     seconds = time.perf_counter() - start
-    info = {"device": device.name, "display": maps[0].display, "out": out, "png": args.png}
-    info.update(seconds=seconds, points=int(maps[0].radius.size), family=maps[0].family)
-    info.update(columns=map_columns(maps), maps=[m.to_dict() for m in maps])
-    txt = text.stable_maps(maps, device, out, args.png, seconds)
-    atomic_write(out, text.map_csv_bytes(maps))
+    info = maps_dict(maps, device.name, out, args.png, seconds)
+    txt = maps_summary(maps, device.name, out, args.png, seconds)
+    atomic_write(out, map_csv_bytes(maps))
     if args.png is not None:
         from ..report.regions import region_figure
 
@@ -263,41 +234,23 @@ def _data(args) -> Path:
 
 
 def _fidelity(args):
-    from ..report.fidelity import as_records, rows, summary
-    from . import text
+    from ..report.fidelity import rows, table_dict, table_text
 
     table = rows(_data(args))
-    counts = summary(table)
-    return {"rows": as_records(table), "counts": counts}, text.fidelity(table, counts), True
+    return table_dict(table), table_text(table), True
 
 
 def _observe(args):
     from ..io.logs import read_log_table
     from ..sim.passivity import NEEDS, observe_table
-    from . import text
 
     columns, rows = read_log_table(args.log, f"t_s: it is not a time series; observe needs {NEEDS}")
     obs = observe_table(columns, rows, port=args.port, eps=args.eps, delay=args.delay or 0.0)
-    return {"file": str(args.log), **obs.to_dict()}, text.observed(obs, args.log), obs.passive
-
-
-def _regenerated(files, check: bool) -> dict:
-    """``experiments regenerate``'s JSON: what was written, or each file's outcome by kind."""
-    from ..report.regenerate import IDENTICAL, WITHIN
-
-    if not check:
-        return {"check": False, **files}
-    return {
-        "check": True,
-        "identical": [f for f, o in files.items() if o == IDENTICAL],
-        "within_tolerance": [f for f, o in files.items() if o == WITHIN],
-        "differ": {f: o for f, o in files.items() if o not in (IDENTICAL, WITHIN)},
-    }
+    return {"file": str(args.log), **obs.to_dict()}, obs.summary(args.log), obs.passive
 
 
 def _experiments(args):
-    from ..report.regenerate import regenerate
-    from . import text
+    from ..report.regenerate import outcome, outcome_summary, regenerate
 
     data = Path(args.data)
     if not data.is_dir():
@@ -305,10 +258,8 @@ def _experiments(args):
             f"--data {args.data!r}: no such directory, expected the data/ folder of the book (run "
             "from the book's top folder, or give --data)"
         )
-    out = _regenerated(
-        regenerate(data, check=args.check, names=args.only, progress=None), args.check
-    )
-    return out, text.regenerated(out, args.check, data), not out.get("differ")
+    out = outcome(regenerate(data, check=args.check, names=args.only, progress=None), args.check)
+    return out, outcome_summary(out, data), not out.get("differ")
 
 
 #: Each verb and its handler: ``args -> (json, text, held)``.

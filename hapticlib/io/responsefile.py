@@ -23,6 +23,7 @@ column.
 from __future__ import annotations
 
 import io
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -31,7 +32,15 @@ from ..errors import InputError
 from ..units import number
 from .files import read_text_file
 
-__all__ = ["COLUMNS", "FM_COLUMNS", "MAX_RESPONSE_BYTES", "response_csv_bytes", "read_response"]
+__all__ = [
+    "COLUMNS",
+    "FM_COLUMNS",
+    "MAX_RESPONSE_BYTES",
+    "response_csv_bytes",
+    "read_response",
+    "write_response",
+    "WrittenResponse",
+]
 
 COLUMNS = [
     "w_rad_per_s",
@@ -73,6 +82,64 @@ def response_csv_bytes(w, Y, Fm=None) -> bytes:
     buf.write(",".join(header) + "\n")
     np.savetxt(buf, np.column_stack(cols) + 0.0, fmt="%.17g", delimiter=",")
     return buf.getvalue().encode("ascii")
+
+
+@dataclass(frozen=True)
+class WrittenResponse:
+    """What :func:`write_response` wrote: the device's discrete two-port (``model``; ``"measured"``
+    for a measured response) at ``n`` frequencies from ``w_first`` to ``w_last`` rad/s (the grid
+    from ``wmin`` to Nyquist) in the file ``out``, with the ``F_meas`` columns if
+    ``measured_force``."""
+
+    device: str
+    model: str
+    wmin: float
+    n: int
+    out: str
+    measured_force: bool
+    w_first: float
+    w_last: float
+
+    def to_dict(self) -> dict:  # the JSON the command line prints (hapticlib.io.json_fields)
+        return {
+            "device": self.device,
+            "model": self.model,
+            "wmin": self.wmin,
+            "n": self.n,
+            "out": self.out,
+            "measured_force": self.measured_force,
+        }
+
+    def summary(self) -> str:
+        return (
+            f"{self.device}: discrete two-port ({self.model}) at {self.n} frequencies from "
+            f"{self.w_first:.6g} to {self.w_last:.6g} rad/s written to "
+            f"{self.out}" + ("" if self.measured_force else " (no load cell: no F_meas columns)")
+        )
+
+
+def write_response(
+    device, out, *, model: str = "sampled", wmin: float = 1.0, n: int = 10_000, source=None
+) -> WrittenResponse:
+    """Write ``device``'s two-port (``model``; a measured device's own response, whatever
+    ``model``) on its grid from ``wmin`` (``n`` points) to the response file ``out``
+    (:func:`response_csv_bytes`, written at once: :func:`~hapticlib.io.logs.atomic_write`).
+    A response that is not finite on the grid is an :class:`~hapticlib.errors.InputError` naming
+    ``source`` (the device file; the device's name if not given), and nothing is written."""
+    from .logs import atomic_write
+
+    measured = device.kind == "measured"
+    w = device.grid(wmin, n)
+    has_f = device.has_measured_force
+    Y, Fm = device.twoport(w, measured_force=has_f, model="eq2" if measured else model)
+    if not (np.all(np.isfinite(Y)) and (Fm is None or np.all(np.isfinite(Fm)))):
+        shown = device.name if source is None else source
+        raise InputError(f"{shown}: the response is not finite on this grid")
+    atomic_write(out, response_csv_bytes(w, Y, Fm))
+    shown = "measured" if measured else model
+    return WrittenResponse(
+        device.name, shown, wmin, int(w.size), out, has_f, float(w[0]), float(w[-1])
+    )
 
 
 def read_response(

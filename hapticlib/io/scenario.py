@@ -136,8 +136,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _checks
+from ..design.network import network
 from ..errors import InputError
 from ..model.human import GRASPS, Intent
+from ..sim.passivity import run_energy
 from ..sim.simulator import (
     DEFAULT_CHANNELS,
     DISPLAYS,
@@ -148,6 +150,8 @@ from ..sim.simulator import (
     simulate,
 )
 from ..sim.verdict import Verdict, stability_verdict
+from ..units import number
+from ..verify.summaries import loop_phrase
 from .files import read_text_file, toml_mapping
 from .logs import write_csv
 from .scenario_tables import (
@@ -165,7 +169,15 @@ from .scenario_tables import (
     _verdict,
 )
 
-__all__ = ["Scenario", "SCHEMA", "load_scenario", "parse_scenario", "write_log_csv", "MAX_SAMPLES"]
+__all__ = [
+    "Scenario",
+    "Trial",
+    "SCHEMA",
+    "load_scenario",
+    "parse_scenario",
+    "write_log_csv",
+    "MAX_SAMPLES",
+]
 
 #: The longest run a scenario may ask for, in samples (the log is 240 bytes a sample).
 MAX_SAMPLES = 1_000_000
@@ -210,6 +222,13 @@ class Scenario:
         verdict = stability_verdict(result, after=self.verdict_after, window=self.verdict_window)[0]
         return result, verdict
 
+    def trial(self, out, *, progress: bool | None = False) -> Trial:
+        """:meth:`run` the trial, write its log to ``out`` (:func:`write_log_csv`) and say what
+        it gave (:class:`Trial`: the verdict and the energy at both ports)."""
+        result, verdict = self.run(progress=progress)
+        write_log_csv(result, out)
+        return Trial(self, verdict, run_energy(result), int(result.log.shape[1]), out)
+
     def with_loop(self, *, velocity=None, actuator_lag=None) -> Scenario:
         """The scenario with another velocity filter (the damper's) and actuator lag (s), each
         where given (``None``: the scenario's own), checked as a scenario file's are."""
@@ -225,6 +244,66 @@ class Scenario:
     def files(self) -> tuple:
         """The files the scenario reads: itself and its device file (those that exist)."""
         return tuple(f for f in (self.source, self.device_file) if f and os.path.exists(f))
+
+
+@dataclass(frozen=True)
+class Trial:
+    """A scenario's trial as run and logged (:meth:`Scenario.trial`): its verdict, the energy at
+    both ports (:func:`~hapticlib.sim.passivity.run_energy`), how many samples the log
+    holds and where it was written (``simulate``'s answer)."""
+
+    scenario: Scenario
+    verdict: Verdict
+    energy: dict
+    samples: int
+    out: str
+
+    @property
+    def stable(self) -> bool:
+        return self.verdict.stable
+
+    def to_dict(self) -> dict:  # the JSON the command line prints (hapticlib.io.json_fields)
+        sc, s = self.scenario, self.scenario.setup
+        info = {"scenario": sc.name, **self.verdict.to_dict(), "energy": self.energy}
+        info.update(samples=self.samples, out=self.out, display=s.display)
+        info.update(environment=s.environment)
+        info.update(zip(network(s.display).gain_names, sc.gains, strict=True))
+        info.update(duration=s.duration, after=sc.verdict_after, window=sc.verdict_window)
+        info.update(delay=s.delay.as_dict(), velocity=s.velocity.as_dict())
+        info["actuator_lag_s"] = float(s.actuator_lag)
+        return info
+
+    def summary(self) -> str:
+        """The trial's verdict and its energy at both ports, in words."""
+        sc, v = self.scenario, self.verdict
+        s, net = sc.setup, network(sc.setup.display)
+        gains = ", ".join(
+            f"{n} = {number(g, 6)} {u}"
+            for n, g, u in zip(net.gain_names, sc.gains, net.gain_units, strict=True)
+        )
+        head = (
+            f"{sc.name}\n{s.display} display, {s.environment} environment, {gains}, "
+            f"{loop_phrase(s.delay, s.velocity, s.actuator_lag)}: {self.samples} samples "
+            f"({number(s.duration, 6)} s) written to {self.out}\n"
+        )
+        if v.verdict == "not excited":
+            return head + v.describe()
+        ports = "\n".join(
+            f"energy at the {port} port: observed {number(e['observed_J'], 4)} J (lowest "
+            f"{number(e['min_observed_J'], 3)} J), true {number(e['true_J'], 4)} J "
+            f"(lowest {number(e['min_true_J'], 3)} J)"
+            for port, e in self.energy.items()
+        )
+        line = v.describe()
+        if not v.stable:  # the verdict that fails, in capitals
+            line = v.verdict.upper() + line[len(v.verdict) :]
+        return head + (
+            f"{line} (after {number(sc.verdict_after, 6)} s)\n"
+            f"{'oscillation-free' if v.oscillation_free else 'NOT oscillation-free'} (the paper's "
+            f"tuning criterion): {number(v.amplitude * 1e3, 4)} mm peak-to-peak over the last "
+            f"{number(sc.verdict_window, 6)} s, threshold {number(v.threshold * 1e3, 4)} mm\n"
+            f"{ports}"
+        )
 
 
 def load_scenario(path) -> Scenario:

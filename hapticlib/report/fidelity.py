@@ -38,9 +38,9 @@ from .log import read_log
 from .present import words
 from .story import boundary, fits_everywhere, near, scanned
 from .tally import *  # noqa: F403 (the table's form, re-exported: its names are _form.__all__)
-from .tally import evaluate
+from .tally import as_records, evaluate, summary
 
-__all__ = ["CLAIMS", "facts", "rows", *_form.__all__]
+__all__ = ["CLAIMS", "facts", "rows", "table_dict", "table_text", *_form.__all__]
 
 
 # ---- reading the stored logs ------------------------------------------------------------------
@@ -200,3 +200,26 @@ def rows(data_dir) -> list:
     from .energy import energy_rows
 
     return evaluate(CLAIMS, facts(data_dir)) + energy_rows(data_dir)
+
+
+def table_dict(table) -> dict:
+    """The table as JSON (``fidelity --json``): its rows (:func:`as_records`) and the counts
+    (:func:`summary`)."""
+    return {"rows": as_records(table), "counts": summary(table)}
+
+
+def table_text(table) -> str:
+    """The table as text (``fidelity``): a line a row, then the counts by kind and status."""
+    counts = summary(table)
+    lines = [
+        f"{r.status:15s} [{r.kind}] {r.item}: paper {r.paper}; ours {r.ours} ({r.reason})"
+        for r in table
+    ]
+    if all(isinstance(n, int) for n in counts.values()):
+        tally = ", ".join(f"{n} {s}" for s, n in counts.items())
+    else:
+        tally = "; ".join(
+            f"{kind}: " + ", ".join(f"{n} {s}" for s, n in by.items() if n)
+            for kind, by in counts.items()
+        )
+    return "\n".join(lines) + "\n" + tally

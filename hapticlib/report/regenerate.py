@@ -34,6 +34,8 @@ __all__ = [
     "build",
     "manifest",
     "regenerate",
+    "outcome",
+    "outcome_summary",
     "describe_setup",
     "HAND_WRITTEN",
     "ALONE",
@@ -430,3 +432,52 @@ def _partial_manifest(built, data_dir: Path, ours: set) -> bytes:
         if name not in fresh and path.is_file():
             kept.append((name, _stored(path)))
     return manifest(built, data_dir, extra=kept)
+
+
+def outcome(files: dict, check: bool) -> dict:
+    """:func:`regenerate`'s answer as JSON (``experiments regenerate --json``): what was
+    written, or, with ``check``, each file by its outcome (``identical``, ``within_tolerance``,
+    ``differ``: the file and what differs)."""
+    if not check:
+        return {"check": False, **files}
+    return {
+        "check": True,
+        "identical": [f for f, o in files.items() if o == IDENTICAL],
+        "within_tolerance": [f for f, o in files.items() if o == WITHIN],
+        "differ": {f: o for f, o in files.items() if o not in (IDENTICAL, WITHIN)},
+    }
+
+
+def outcome_summary(out: dict, data) -> str:
+    """:func:`outcome` (under the folder ``data``) as text: what was written, or what a check
+    found."""
+    if not out["check"]:
+        text = (
+            f"wrote {len(out['written'])} files under {data} (all at once: an interruption "
+            "keeps the old set)"
+        )
+        if out["removed"]:
+            text += (
+                f"; removed {len(out['removed'])} stale logs of an earlier version: "
+                + ", ".join(out["removed"])
+            )
+        if out["kept"]:
+            text += (
+                f"; kept {len(out['kept'])} files that no experiment writes (not ours, not "
+                "touched): " + ", ".join(out["kept"])
+            )
+        return text
+    if out["differ"]:
+        return "these files differ from a fresh computation: " + "; ".join(
+            f"{f} ({o})" for f, o in out["differ"].items()
+        )
+    same, close = out["identical"], out["within_tolerance"]
+    return (
+        f"all {len(same) + len(close)} files match a fresh computation: {len(same)} byte for byte"
+        + (
+            f", {len(close)} within the cross-platform tolerance of their logs (data/README.md): "
+            + ", ".join(close)
+            if close
+            else ""
+        )
+    )

@@ -165,6 +165,20 @@ class Observation:
             f"{number(self.disagreement, 2)} J of it"
         )
 
+    def summary(self, path) -> str:
+        """The answer for the log at ``path``, with what was observed (``observe``'s text)."""
+        if self.source == "E_obs":
+            how = "the simulator's observer (its E_obs column, every sample summed)"
+        else:
+            how = (
+                f"{self.force} paired with the {self.position} position, {self.pairing}, from the "
+                f"log's first sample (t = {number(self.from_s, 6)} s)"
+            )
+        return (
+            f"{path}: {self.describe()}\n(energy into the {self.port} port: {how}; threshold eps = "
+            f"{number(self.eps, 2)} J)"
+        )
+
     def to_dict(self) -> dict:  # the JSON the command line prints (hapticlib.io.json_fields)
         return asdict(self)
 

@@ -50,6 +50,8 @@ __all__ = [
     "default_jobs",
     "map_columns",
     "map_rows",
+    "maps_dict",
+    "maps_summary",
     "MAX_MAP_POINTS",
     "GAIN_NAMES",
 ]
@@ -393,3 +395,27 @@ def map_rows(maps) -> list:
                     + tail
                 )
     return rows
+
+
+def maps_dict(maps, device_name: str, out, png, seconds: float) -> dict:
+    """The maps of one run as JSON (``map --json``): the device, where they were written, how long
+    they took, the CSV's columns (:func:`map_columns`) and each map's
+    :meth:`~StableMap.to_dict`."""
+    first = maps[0]
+    info = {"device": device_name, "display": first.display, "out": out, "png": png}
+    info.update(seconds=seconds, points=int(first.radius.size), family=first.family)
+    info.update(columns=map_columns(maps), maps=[m.to_dict() for m in maps])
+    return info
+
+
+def maps_summary(maps, device_name: str, out, png, seconds: float) -> str:
+    """The maps of one run as text (``map``): what was written, each map's
+    :meth:`~StableMap.summary`, and what a map is."""
+    first = maps[0]
+    head = (
+        f"{device_name}: {first.display} display, {first.radius.size} couplings a map, each "
+        f"verified in the exact sampled loop ({len(maps)} map{'s' * (len(maps) != 1)}, "
+        f"{seconds:.1f} s); written to {out}" + (f" and {png}" if png else "")
+    )
+    end = "a search of passive terminations at each coupling (hapticlib.verify.maps), not a proof"
+    return "\n".join([head, *(m.summary() for m in maps), end])

@@ -32,8 +32,9 @@ def _kept(A: np.ndarray, t: np.ndarray) -> np.ndarray:
 def loop_radius(A: np.ndarray, t: np.ndarray | None = None):
     """Spectral radius of each loop map without its structural modes at ``z = 1``.
 
-    ``A`` is ``(m, m)`` or ``(nb, m, m)``; ``t`` a translation of :func:`~hapticlib.verify.loop.translation`, ``(m,)``,
-    or several, ``(k, m)`` (:func:`~hapticlib.verify.loop.translations`). Those each map keeps (``A t = t`` to rounding)
+    ``A`` is ``(m, m)`` or ``(nb, m, m)``; ``t`` a translation of
+    :func:`~hapticlib.verify.loop.translation`, ``(m,)``, or several, ``(k, m)``
+    (:func:`~hapticlib.verify.loop.translations`). Those each map keeps (``A t = t`` to rounding)
     are removed exactly: the eigenvalues are those of the map on the quotient by their span
     (the orthogonal complement). This is what tells a slow mode from a drift: a weak coupling
     (``k_c`` of 1e-9 N/m, say) anchors the device through its deflection, and creates a real mode
