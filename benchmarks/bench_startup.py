@@ -16,8 +16,9 @@ Run on demand from the repository root (not collected by pytest)::
    start check is the first compiled call: numba loads its registries, whose BLAS check
    imports scipy.linalg, and the check's cached code; scipy.linalg's own import is timed
    apart, in another process), the first simulation (the loop's cached code loaded) and a
-   second one (the simulation alone), the verdict (scipy.signal's import, then the filtering)
-   and the CSV. *Start-up* is everything but the second simulation; what the whole command
+   second one (the simulation alone), the verdict (its high-pass, :mod:`hapticlib.sim.highpass`,
+   scipy's filter without importing scipy.signal: the first call loads its cached loop) and the
+   CSV. *Start-up* is everything but the second simulation; what the whole command
    takes beyond these steps (the interpreter's start and shut-down, the parsing, the energy
    summary and the printing) is printed as the difference.
 
@@ -60,12 +61,11 @@ mark()
 sc = load_scenario(sys.argv[1]); mark()
 result = simulate(sc.setup, sc.gains, progress=False, channels=LOGGED); mark()
 result = simulate(sc.setup, sc.gains, progress=False, channels=LOGGED); mark()
-import scipy.signal; mark()
 stability_verdict(result, after=sc.verdict_after, window=sc.verdict_window); mark()
 with tempfile.TemporaryDirectory() as d:
     write_log_csv(result, os.path.join(d, 'log.csv')); mark()
 names = ['numpy', 'numba', 'hapticlib', 'scenario', 'first simulation', 'simulation',
-         'scipy.signal', 'verdict', 'csv']
+         'verdict', 'csv']
 print(json.dumps({n: b - a for n, a, b in zip(names, t, t[1:])}))
 """
 

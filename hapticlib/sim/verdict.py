@@ -247,13 +247,14 @@ def _highpass(x: np.ndarray, fc: float, T: float) -> np.ndarray:
     """``x`` high-passed along its last axis: a 4th-order Butterworth at ``fc`` Hz run forwards
     and backwards (zero phase; its gain ``1 / (1 + (fc/f)^8)``: within 0.5 % of 1 from twice
     ``fc`` up, ``(f/fc)^8`` of the slow motion below it)."""
-    from scipy.signal import butter, sosfiltfilt
+    # scipy.signal's butter and sosfiltfilt, bit for bit, without importing scipy.signal (0.4 s)
+    from .highpass import butter_highpass_sos, sosfiltfilt
 
-    sos = butter(4, fc, btype="highpass", fs=1.0 / T, output="sos")
+    sos = butter_highpass_sos(fc, 1.0 / T)
     # the line through the ends taken out first: the filter's edges then settle from rest
     k = np.arange(x.shape[-1]) / max(1, x.shape[-1] - 1)
     line = x[..., :1] + (x[..., -1:] - x[..., :1]) * k
-    return sosfiltfilt(sos, x - line, axis=-1)
+    return sosfiltfilt(sos, x - line)
 
 
 def _pad(T: float, highpass: float) -> int:
