@@ -45,7 +45,7 @@ from numba.core import cgutils
 from numba.core.dispatcher import Dispatcher as _Dispatcher
 from numba.extending import intrinsic
 
-from ..design import steps as couplings  # the step rules compiled (design.couplings')
+from ..design import steps  # the step rules the loop compiles
 from . import environment, kernel_device, kernel_steps
 from .kernel_data import (
     CHANNEL_NAMES,
@@ -127,7 +127,7 @@ def configure_cache() -> str | None:
 
 #: Modules whose functions the loop compiles (their caching is turned on by
 #: :func:`configure_cache`; :mod:`hapticlib.sim.environment` caches its own).
-_CACHED_MODULES = (__name__, kernel_steps.__name__, kernel_device.__name__, couplings.__name__)
+_CACHED_MODULES = (__name__, kernel_steps.__name__, kernel_device.__name__, steps.__name__)
 
 
 def _sources_stamp() -> str:
@@ -135,7 +135,7 @@ def _sources_stamp() -> str:
     they all are as they were when it was made (numba's own check reads the compiled
     function's file only, not those of the functions it inlines or calls)."""
     digest = hashlib.sha256()
-    for module in (sys.modules[__name__], kernel_steps, kernel_device, couplings, environment):
+    for module in (sys.modules[__name__], kernel_steps, kernel_device, steps, environment):
         digest.update(Path(module.__file__).read_bytes())
     return digest.hexdigest()
 
