@@ -5,7 +5,7 @@ Run on demand (not collected by pytest)::
     python benchmarks/bench_responses.py
 
 1. **Responses.** The HBFD's discrete two-port of eq. (2) and its measured force on a
-   10^4-point grid, ``hapticlib.model.discretize.discrete_twoport`` (one O(n) recursion per
+   10^4-point grid, ``hapticlib.model.kinds.discrete_twoport`` (one O(n) recursion per
    frequency, vectorized), against python-control's ``frequency_response`` of the same model:
    the continuous state space of eqs. (25)-(27) (``tests/helpers.py::state_space``),
    mapped by ``control.c2d(..., 'tustin')``, for the velocity outputs with the load cell, the
