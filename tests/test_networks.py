@@ -14,7 +14,7 @@ import pytest
 
 from hapticlib.design import network as net_mod
 from hapticlib.design.couplings import MassDamperCoupling, SpringDamperCoupling
-from hapticlib.design.network import NETWORKS, Coupling, network, network_of, register
+from hapticlib.design.network import NETWORKS, Coupling, check_pairs, network, register
 from hapticlib.errors import InputError
 
 PACKAGE = Path(__file__).resolve().parents[1] / "hapticlib"
@@ -37,14 +37,12 @@ def test_the_two_networks_are_registered_in_the_simulators_order():
 def test_a_bad_display_names_the_registered_ones():
     with pytest.raises(InputError, match="display must be one of 'impedance', 'admittance'"):
         network("impedence")
-    with pytest.raises(InputError, match="coupling must be one of"):
-        network_of(object())
 
 
 @pytest.mark.parametrize("cls", [SpringDamperCoupling, MassDamperCoupling])
 def test_a_coupling_is_its_gains_and_scales_toward_instability(cls):
     c = cls(40.0, 2.0)
-    assert cls(*c.gains) == c and network_of(c) is cls
+    assert cls(*c.gains) == c and network(cls.display) is cls
     assert [getattr(c, n) for n in cls.gain_names] == list(c.gains)
     s = c.scaled(2.0)
     # a stiffer spring, a lighter mass: the first gain moves the way the design's limit lies
@@ -105,7 +103,7 @@ def test_a_new_network_is_one_class_and_a_registration(monkeypatch):
 
     register(SeriesMassSpring)
     assert net_mod.network("series-mass") is SeriesMassSpring
-    assert net_mod.network_of(SeriesMassSpring(1.0, 2.0)) is SeriesMassSpring
+    assert isinstance(SeriesMassSpring(1.0, 2.0), Coupling)
 
 
 def _library_modules():
@@ -158,3 +156,19 @@ def test_simulate_takes_couplings_as_it_takes_their_gains():
     assert np.array_equal(one.log[:1], by_gains.log[:1])
     with pytest.raises(InputError, match="the impedance display runs a SpringDamperCoupling"):
         simulate(setup, MassDamperCoupling(1.0, 50.0), progress=False)
+
+
+def test_gains_are_checked_by_the_couplings_own_rules_in_the_loop_and_the_simulator():
+    from hapticlib.model.device import hbfd
+    from hapticlib.sim.simulator import Setup, simulate
+
+    check_pairs(SpringDamperCoupling, [(1.0, 0.0), (0.0, 2.0), (1.0, 0.0)])  # each one a coupling
+    with pytest.raises(InputError, match="k_c and b_c cannot both be zero"):
+        check_pairs(SpringDamperCoupling, [(1.0, 2.0), (0.0, 0.0)])
+    with pytest.raises(InputError, match="m_c must be positive"):
+        check_pairs(MassDamperCoupling, [(0.0, 2.0)])
+    setup = Setup(device=hbfd(), display="impedance", environment="penalty", duration=0.05)
+    with pytest.raises(InputError, match="gains: k_c and b_c cannot both be zero"):
+        simulate(setup, np.array([[5e4, 100.0], [0.0, 0.0]]), progress=False)
+    with pytest.raises(InputError, match="gains: b_c must be non-negative"):
+        simulate(setup, [5e4, -1.0], progress=False)

@@ -20,9 +20,8 @@ from __future__ import annotations
 from typing import ClassVar, Protocol, runtime_checkable
 
 from .. import _checks
-from ..errors import InputError
 
-__all__ = ["Coupling", "NETWORKS", "register", "network", "network_of"]
+__all__ = ["Coupling", "NETWORKS", "register", "network", "check_pairs"]
 
 
 @runtime_checkable
@@ -111,10 +110,9 @@ def network(display) -> type:
     return NETWORKS[_checks.choice("display", display, NETWORKS)]
 
 
-def network_of(coupling) -> type:
-    """The registered network ``coupling`` is an instance of (:class:`InputError` otherwise)."""
-    for cls in NETWORKS.values():
-        if isinstance(coupling, cls):
-            return cls
-    names = ", ".join(c.__name__ for c in NETWORKS.values())
-    raise InputError(f"coupling must be one of {names}, got {type(coupling).__name__}")
+def check_pairs(cls: type, pairs) -> None:
+    """Each distinct pair of gains (``(first, second)``, in ``cls.gain_names``' order) checked by
+    the network's own constructor, once a pair, in increasing order: the first that is no
+    coupling raises its :class:`~hapticlib.errors.InputError`."""
+    for a, b in sorted({(float(a), float(b)) for a, b in pairs}):
+        cls(a, b)

@@ -15,7 +15,7 @@ import numpy as np
 
 from .. import _checks, paper
 from ..design.couplings import PDController
-from ..design.network import NETWORKS, Coupling, network
+from ..design.network import NETWORKS, Coupling, check_pairs, network
 from ..design.velocity import DIFFERENCE, VelocityFilter, parse_velocity
 from ..errors import InputError, InputTypeError
 from ..model.device import Device
@@ -267,12 +267,6 @@ def check_gains(setup: Setup, gains) -> np.ndarray:
         g = g[None, :]
     if g.ndim != 2 or g.shape[1] != 2:
         raise InputError(f"gains must have shape (2,) or (nb, 2), got {np.shape(gains)}")
-    if np.any(g < 0):
-        raise InputError(f"gains must be non-negative, got {g[np.argwhere(g < 0)[0][0]].tolist()}")
-    names = ", ".join(net.gain_names)
-    if net.designs_largest:  # a spring and a damper: either may be 0, not both
-        if np.any(g.sum(axis=1) == 0):
-            raise InputError(f"{setup.display} display gains ({names}) cannot both be zero")
-    elif np.any(g <= 0):
-        raise InputError(f"{setup.display} display gains ({names}) must be positive")
+    with _checks.located("", "gains: "):
+        check_pairs(net, g)  # the coupling's own checks, once a distinct pair
     return g

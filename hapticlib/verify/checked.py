@@ -470,15 +470,5 @@ def verify_with_margins(
     loop["velocity"].coefficients(chain.sample_time)
     v = verify(chain, display, coupling, controller=controller, delay=lat, family=family, **loop)
     return CheckedVerification(
-        v,
-        margins(
-            chain,
-            display,
-            coupling,
-            controller=controller,
-            delay=lat,
-            family=family,
-            verification=v,
-            **loop,
-        ),
+        v, _report_margins(device, display, coupling, controller, lat, family, v, loop)
     )

@@ -88,7 +88,7 @@ import numpy as np
 
 from .. import _checks, paper
 from ..design.couplings import PDController
-from ..design.network import network
+from ..design.network import check_pairs, network
 from ..design.velocity import velocity_filter
 from ..errors import InputError
 from ..model.device import Device
@@ -140,18 +140,14 @@ class _Sample:
     states ``S`` (a batch of identity columns), where each state sits (``idx``), the new states
     being written (``new``), the chain's states ``z``, the device's first-difference velocity
     ``v_d`` and ``dvf = v_f - v_d`` (the velocity filter), the environment, its output of N
-    samples ago (``used``, ``None`` without a latency), the batch's gains, ``T`` and the
-    environment's ``(k_wall, m_o, k_o)`` columns."""
+    samples ago (``used``, ``None`` without a latency), the batch's gains, ``T``, the
+    environment's ``(k_wall, m_o, k_o)`` columns, the device and the PD loop (or ``None``)."""
 
-    def __init__(self, S, idx, new, z, v_d, dvf, environment, used, gains, T, k_wall, m_o, k_o):
+    def __init__(self, S, idx, new, z, v_d, dvf, environment, used, gains, T, env, device, pd):
         self.S, self.idx, self.new, self.z, self.v_d, self.dvf = S, idx, new, z, v_d, dvf
         self.environment, self.used, self.gains, self.T = environment, used, gains, T
-        self.k_wall, self.m_o, self.k_o = k_wall, m_o, k_o
-        self.device = self.controller = None
-
-    def _with(self, device, controller):
-        self.device, self.controller = device, controller
-        return self
+        self.k_wall, self.m_o, self.k_o = env
+        self.device, self.controller = device, pd
 
     def state(self, name: str):
         """The named state's row of the unit columns, ``(nb, m)``."""
@@ -382,8 +378,10 @@ def _assemble(device, display, environment, controller, grasps, lat, vf, lag, ga
     n_env = lat.environment if _env_output(environment) else 0
     env = [S[:, idx[f"env_{i + 1}"], :] for i in range(n_env)]
     used = env[-1] if n_env else None  # the environment's output of N samples ago
-    ctx = _Sample(S, idx, new, z, v_d, dvf, environment, used, (g1, g2), T, kw, me, ko)
-    F, out = network(display).loop_block(ctx._with(device, controller))
+    ctx = _Sample(
+        S, idx, new, z, v_d, dvf, environment, used, (g1, g2), T, (kw, me, ko), device, controller
+    )
+    F, out = network(display).loop_block(ctx)
     if n_env:  # the environment's outputs shift by one sample
         new[:, idx["env_1"], :] = out
         for i in range(1, n_env):
@@ -413,9 +411,7 @@ def _batch_gains(display: str, coupling, gains, nb: int):
             f"gains must be two arrays of one value per grasp ({nb}), got shapes {g1.shape} and "
             f"{g2.shape}"
         )
-    make = network(display)
-    for a, b in zip(*np.unique(np.c_[g1, g2], axis=0).T, strict=True):
-        make(float(a), float(b))  # the coupling's own checks, once per distinct pair
+    check_pairs(network(display), zip(g1, g2, strict=True))  # the coupling's own checks
     return g1[:, None], g2[:, None]
 
 
