@@ -14,8 +14,10 @@ Run on demand from the repository root (not collected by pytest)::
    most 0.2x the simulated duration). Then the same steps inside one fresh process, each timed
    (the median over the runs): the imports (numpy, numba, hapticlib's), the scenario (its
    start check is the first compiled call: numba loads its registries, whose BLAS check
-   imports scipy.linalg, and the check's cached code; scipy.linalg's own import is timed
-   apart, in another process), the first simulation (the loop's cached code loaded) and a
+   finds scipy's two BLAS modules preloaded without scipy.linalg's package,
+   :mod:`hapticlib.sim.blascheck`, and the check's cached code; whether the process imported
+   scipy.linalg is printed, and what importing it would cost is timed apart, in another
+   process), the first simulation (the loop's cached code loaded) and a
    second one (the simulation alone), the verdict (its high-pass, :mod:`hapticlib.sim.highpass`,
    scipy's filter without importing scipy.signal: the first call loads its cached loop) and the
    CSV. *Start-up* is everything but the second simulation; what the whole command
@@ -66,11 +68,13 @@ with tempfile.TemporaryDirectory() as d:
     write_log_csv(result, os.path.join(d, 'log.csv')); mark()
 names = ['numpy', 'numba', 'hapticlib', 'scenario', 'first simulation', 'simulation',
          'verdict', 'csv']
-print(json.dumps({n: b - a for n, a, b in zip(names, t, t[1:])}))
+out = {n: b - a for n, a, b in zip(names, t, t[1:])}
+print(json.dumps([out, 'scipy.linalg' in sys.modules]))
 """
 
 
-#: scipy.linalg's import after numpy's, seconds: what numba's BLAS check adds to its registries.
+#: scipy.linalg's import after numpy's, seconds: what numba's BLAS check would add to its
+#: registries without the preload.
 LINALG = (
     "import time, numpy; t = time.perf_counter(); import scipy.linalg; "
     "print(time.perf_counter() - t)"
@@ -125,6 +129,8 @@ def main(argv=None) -> int:
             [py, "-c", PHASES, SCENARIO], check=True, capture_output=True, text=True, cwd=ROOT
         )
         phases.append(json.loads(res.stdout))
+    imported = any(p[1] for p in phases)
+    phases = [p[0] for p in phases]
     med = {k: statistics.median(p[k] for p in phases) for k in phases[0]}
     linalg = statistics.median(
         float(
@@ -159,7 +165,8 @@ def main(argv=None) -> int:
         if k != "simulation":
             print(f"     {k:<17} {v * 1e3:7.1f} ms")
     print(
-        f"     (of the scenario's step, importing scipy.linalg alone takes {linalg * 1e3:.0f} ms)"
+        f"     (scipy.linalg imported: {'yes' if imported else 'no'}; importing it would take "
+        f"{linalg * 1e3:.0f} ms)"
     )
     rest = t_sim - startup - med["simulation"]
     print(

@@ -22,6 +22,7 @@ from ..design.couplings import PDController
 from ..design.network import NETWORKS, network
 from ..errors import HapticlibError, InputError, InputTypeError
 from ..model.human import GRASPS, Grasp
+from ..sim import blascheck
 from ..sim.environment import ConvexPolygon, Disk, HalfPlane, Scene, contacts
 from ..sim.verdict import verdict_span
 from ..units import number
@@ -241,7 +242,10 @@ def _object(label, value):
 
 
 def _check_start(scene, start):
-    """O_e must not start inside an object (the first sample would throw it out)."""
+    """O_e must not start inside an object (the first sample would throw it out). The check is
+    the scenario's first compiled call: numba's BLAS check finds scipy's BLAS modules loaded
+    (:func:`hapticlib.sim.blascheck.preload`)."""
+    blascheck.preload()
     normals = np.zeros((len(scene.objects) + 1, 2))
     depths = np.zeros(len(scene.objects) + 1)
     for i, o in enumerate(scene.objects):

@@ -14,10 +14,10 @@ it with ``np.array_equal``: the stored experiment logs depend on these bits).
   ``bilinear_zpk``, ``zpk2sos`` (pairing ``"nearest"``) with ``_cplxreal``,
   ``_nearest_real_complex_idx``, ``_single_zpksos`` and ``zpk2tf`` (``np.poly``'s loop).
 - :func:`sosfiltfilt`: ``sosfiltfilt`` with ``_validate_pad``/``odd_ext``, ``sosfilt_zi``/
-  ``lfilter_zi`` (``scipy.linalg.companion``: :mod:`scipy.linalg` is imported anyway by numba's
-  BLAS check) and ``sosfilt``, whose compiled per-sample loop (Cython, ``_sosfilt``) is
-  :func:`_sosfilt_rows` here, compiled by numba without ``fastmath`` (no fused multiply-adds,
-  no reordering: the same roundings as the C loop).
+  ``lfilter_zi`` (with ``scipy.linalg.companion``: :func:`_companion`, so that nothing here
+  imports :mod:`scipy.linalg`) and ``sosfilt``, whose compiled per-sample loop (Cython,
+  ``_sosfilt``) is :func:`_sosfilt_rows` here, compiled by numba without ``fastmath`` (no
+  fused multiply-adds, no reordering: the same roundings as the C loop).
 
 The filtering is in float64, as scipy's for a real signal (the verdict's are float64); a signal
 of another real dtype is extended in its own dtype and converted where scipy converts it (in
@@ -280,10 +280,20 @@ def butter_highpass_sos(fc: float, fs: float, N: int = ORDER) -> np.ndarray:
 # --- the filtering: sosfiltfilt(sos, x, axis=-1) (padtype "odd", default padlen) ---------------
 
 
+def _companion(a):
+    """``scipy.linalg.companion`` (1-D ``a`` with ``a[0] != 0``, as :func:`_lfilter_zi` makes
+    it)."""
+    a = np.atleast_1d(a)
+    n = a.shape[-1]
+    first_row = -a[..., 1:] / (1.0 * a[..., 0:1])
+    c = np.zeros(a.shape[:-1] + (n - 1, n - 1), dtype=first_row.dtype)
+    c[..., 0, :] = first_row
+    c[..., np.arange(1, n - 1), np.arange(0, n - 2)] = 1
+    return c
+
+
 def _lfilter_zi(b, a):
     """``scipy.signal.lfilter_zi`` (1-D ``b``, ``a``)."""
-    from scipy import linalg
-
     b = np.atleast_1d(np.asarray(b))
     a = np.atleast_1d(np.asarray(a))
     while a.shape[0] > 1 and a[0] == 0.0:
@@ -301,7 +311,7 @@ def _lfilter_zi(b, a):
     elif b.shape[0] < n:
         b = np.concatenate((b, np.zeros(n - b.shape[0], dtype=b.dtype)))
     dt = np.result_type(a, b)
-    IminusA = np.eye(n - 1) - linalg.companion(a).T
+    IminusA = np.eye(n - 1) - _companion(a).T
     IminusA = np.asarray(IminusA, dtype=dt)
     B = b[1:] - a[1:] * b[0]
     # Solve zi = A*zi + B (numpy's 1-D right-hand side: the gufunc scipy's array API calls)

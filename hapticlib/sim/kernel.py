@@ -46,7 +46,7 @@ from numba.core.dispatcher import Dispatcher as _Dispatcher
 from numba.extending import intrinsic
 
 from ..design import steps  # the step rules the loop compiles
-from . import environment, kernel_device, kernel_steps
+from . import blascheck, environment, kernel_device, kernel_steps
 from .kernel_data import (
     CHANNEL_NAMES,
     DISPLAYS,
@@ -99,12 +99,15 @@ def configure_cache() -> str | None:
     the sources).
 
     Called by :func:`run` before the loop is first compiled (importing this module probes and
-    sets nothing); once per process, later calls return at once. A folder chosen here is also
+    sets nothing); once per process, later calls return at once. It first lets numba's BLAS
+    check find scipy's BLAS modules without scipy.linalg's package
+    (:func:`hapticlib.sim.blascheck.preload`). A folder chosen here is also
     set as ``NUMBA_CACHE_DIR`` for the processes this one starts.
     """
     global _CACHE_CONFIGURED, _CACHE_FOLDER
     if _CACHE_CONFIGURED:
         return _CACHE_FOLDER
+    blascheck.preload()  # numba's registries, loaded at the first compiled call, check a BLAS
     folder = _CACHE_FOLDER = _numba_cache_dir()
     if folder:
         os.environ["NUMBA_CACHE_DIR"] = folder
