@@ -84,6 +84,8 @@ G. F. Franklin, J. D. Powell, M. L. Workman, *Digital Control of Dynamic Systems
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from .. import _checks, paper
@@ -191,7 +193,13 @@ def _state_names(display: str, environment: str, lat: Latency, order: int = 0, l
     """The loop's states after the chain's ``(x, v)``: the actuator's force (with a lag), the
     encoder's last reading, the coupling's, the environment's, the latencies' buffers and the
     velocity filter's ``order`` states."""
-    names = (["f_act"] if lag > 0 else []) + ["x_prev"]
+    return list(_names(display, environment, lat, order, lag > 0))
+
+
+@functools.lru_cache(maxsize=256)
+def _names(display: str, environment: str, lat: Latency, order: int, lagging: bool) -> tuple:
+    """:func:`_state_names`, as a tuple (each loop's structure is met again and again)."""
+    names = (["f_act"] if lagging else []) + ["x_prev"]
     names += list(network(display).state_names)
     if environment in ("wall", "object"):
         names += ["x_e"]
@@ -201,17 +209,19 @@ def _state_names(display: str, environment: str, lat: Latency, order: int = 0, l
         names += [f"env_{i + 1}" for i in range(lat.environment)]
     names += [f"cmd_{i + 1}" for i in range(lat.whole + (lat.fraction > 0))]
     names += [f"vf_{i + 1}" for i in range(order)]
-    return names
+    return tuple(names)
 
 
 def _column(values, nb: int) -> np.ndarray:
     """An environment parameter broadcast to the batch, ``(nb, 1)``."""
-    v = np.atleast_1d(np.asarray(values, dtype=float))
-    if v.size not in (1, nb):
+    v = np.asarray(values, dtype=float)
+    if v.size == 1:
+        return np.full((nb, 1), v.reshape(-1)[0])
+    if v.size != nb:
         raise InputError(
             f"an environment parameter must be a number or one value per grasp ({nb}), got {v.size}"
         )
-    return np.broadcast_to(v.reshape(-1, 1), (nb, 1))
+    return v.reshape(nb, 1)
 
 
 def loop_matrices(
@@ -351,16 +361,15 @@ def _assemble(device, display, environment, controller, grasps, lat, vf, lag, ga
         A1, B1 = plant[f * T]
         Ad = A2 @ A1
         b_new, b_old = B2[:, :, 0], (A2 @ B1[:, :, 0][..., None])[..., 0]
-    names = _state_names(display, environment, lat, order, lag)[lag > 0 :]
+    names = _names(display, environment, lat, order, lag > 0)[lag > 0 :]
     idx = {name: nz + i for i, name in enumerate(names)}
     m = nz + len(names)
-    S = np.broadcast_to(
-        np.eye(m), (nb, m, m)
-    ).copy()  # column j of every batch member: the unit state e_j
+    S = np.zeros((nb, m, m))  # column j of every batch member: the unit state e_j
+    S.reshape(nb, m * m)[:, :: m + 1] = 1.0
     z = S[:, :nz, :]
     x_d = z[:, n - 1, :]
     v_d = (x_d - S[:, idx["x_prev"], :]) / T
-    new = np.zeros_like(S)
+    new = np.zeros((nb, m, m))
     new[:, idx["x_prev"], :] = x_d
     # the damper's velocity: the filter on the first difference, and its new states
     dvf = 0.0  # v_f - v_d, the step rules' fb per unit damper gain

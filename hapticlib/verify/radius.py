@@ -62,42 +62,47 @@ def loop_radius(A: np.ndarray, t: np.ndarray | None = None):
 
 def _radii(cases) -> list:
     """:func:`loop_radius` of several batches at once, ``cases`` a list of ``(A, t)`` (``A``
-    ``(nb, m, m)``, ``t`` ``(k, m)`` or ``None``, both checked): the reduced maps of every case
-    are gathered by size and their eigenvalues computed in one call per size (LAPACK's ``geev``
-    runs matrix by matrix, so each one's eigenvalues are those of a call of its own). Returns
-    ``[(radius, count), ...]``."""
-    work = []  # per case: (count, lam, mats)
-    jobs = {}  # size -> list of (case, members, R or A[members], j)
-    for c, (A, t) in enumerate(cases):
+    ``(nb, m, m)``, ``t`` ``(k, m)`` or ``None``, both checked): the maps of each case are
+    grouped by the translations they keep, reduced, and their eigenvalues computed one call a
+    group (LAPACK's ``geev`` runs matrix by matrix, so each one's eigenvalues are those of a
+    call of its own, whatever the batch: gathering the groups into one call a size would only
+    add their copy). Returns ``[(radius, count), ...]``."""
+    out = []
+    for A, t in cases:
         nb, m, _ = A.shape
         count = np.zeros(nb, dtype=int)
-        lam = np.zeros((nb, m), dtype=complex)
-        mats = [A, []]  # the maps, and the reduced ones over them (made where needed)
-        work.append((count, lam, mats))
-        if t is None:
-            jobs.setdefault(m, []).append((c, np.arange(nb), A, 0))
-            continue
-        kept = _kept(A, t)
-        for pat in np.unique(kept, axis=0):
-            members = np.flatnonzero(np.all(kept == pat, axis=-1))
-            j = int(pat.sum())
-            if j == 0:
-                jobs.setdefault(m, []).append((c, members, A[members], 0))
-                continue
-            Q = _basis(t, pat)
-            R = (Q.T @ A[members] @ Q)[:, j:, j:]
-            count[members] += j
-            mats[1].append((members, R))
-            jobs.setdefault(m - j, []).append((c, members, R, j))
-    for group in jobs.values():  # one eigenvalue call per size (geev balances first)
-        ev = np.linalg.eigvals(np.concatenate([g[2] for g in group]))
-        at = 0
-        for c, members, _, j in group:
-            lam = work[c][1]
-            lam[members, : lam.shape[1] - j] = ev[at : at + members.size]
-            lam[members, lam.shape[1] - j :] = 0.0  # placeholders for the removed translations
-            at += members.size
-    return [_radius(*w) for w in work]
+        lam = np.zeros((nb, m), dtype=complex)  # the removed translations' places stay 0
+        reduced = []  # (members, the reduced maps), for the structural check
+        for members, j, pat in _groups(A, t):
+            maps = A if members is None else A[members]
+            rows = np.arange(nb) if members is None else members
+            if j:  # the map on the quotient by the kept translations
+                Q = _basis(t, pat)
+                maps = (Q.T @ maps @ Q)[:, j:, j:]
+                count[rows] += j
+                reduced.append((rows, maps))
+            lam[rows, : m - j] = np.linalg.eigvals(maps)
+        out.append(_radius(count, lam, (A, reduced)))
+    return out
+
+
+def _groups(A: np.ndarray, t):
+    """The maps of ``A`` grouped by the translations they keep (:func:`_kept`): ``(members, j,
+    pattern)`` for each group, ``members`` the indices (``None``: all of them), ``j`` how many
+    translations the group keeps (each pattern of kept translations a bit code, so that the
+    groups are found on integers)."""
+    if t is None:
+        return [(None, 0, None)]
+    kept = _kept(A, t)
+    codes = kept @ (1 << np.arange(kept.shape[1]))
+    if (codes == codes[0]).all():  # one pattern for the whole batch
+        return [(None, int(kept[0].sum()), kept[0])]
+    out = []
+    for code in np.unique(codes):
+        members = np.flatnonzero(codes == code)
+        pat = kept[members[0]]
+        out.append((members, int(pat.sum()), pat))
+    return out
 
 
 _BASES: dict = {}  # (t, pattern) -> the orthonormal basis of :func:`_basis`
@@ -120,10 +125,13 @@ def _basis(t: np.ndarray, pat: np.ndarray) -> np.ndarray:
 
 def _radius(count, lam, mats):
     """The radius and structural count of one batch from its eigenvalues (:func:`loop_radius`)."""
-    nb = lam.shape[0]
     structural = np.abs(lam - 1.0) < STRUCTURAL_TOL
-    many = np.flatnonzero(structural.sum(axis=-1) >= 2)
-    simple = np.ones(nb, dtype=bool)
+    at_one = structural.sum(axis=-1)
+    many = np.flatnonzero(at_one >= 2)
+    mod = np.abs(lam)
+    mod[structural] = 0.0
+    radius = mod.max(axis=-1)
+    count += at_one
     if many.size:  # two or more modes at 1 must be semi-simple: as many eigenvectors as eigenvalues
         A, reduced = mats
         M = np.array(A[many])
@@ -138,8 +146,5 @@ def _radius(count, lam, mats):
         Mb = M * d[:, None, :] / d[:, :, None] - np.eye(M.shape[-1])
         sv = np.linalg.svd(Mb, compute_uv=False)
         nullity = (sv <= STRUCTURAL_TOL * np.maximum(sv[:, :1], 1.0)).sum(axis=-1)
-        simple[many] = nullity >= structural[many].sum(axis=-1)
-    count += structural.sum(axis=-1)
-    mod = np.where(structural, 0.0, np.abs(lam))
-    radius = np.where(simple, mod.max(axis=-1), np.inf)
+        radius[many[nullity < at_one[many]]] = np.inf
     return radius, count

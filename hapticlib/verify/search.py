@@ -175,7 +175,8 @@ class Verification:
 def _first_worst(r: np.ndarray) -> int:
     """The index of the first radius within :data:`RISE_MIN` of the largest: near-ties go to
     the earlier candidate, never to the rounding (NaN counts as 0)."""
-    r = np.nan_to_num(np.asarray(r, dtype=float), nan=0.0)
+    r = np.asarray(r, dtype=float)
+    r = np.where(np.isnan(r), 0.0, r)  # an infinite radius (a drift) stays the largest
     return int(np.flatnonzero(r >= r.max() - RISE_MIN)[0])
 
 
