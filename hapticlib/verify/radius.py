@@ -1,7 +1,7 @@
 """The spectral radius of the exact sampled loop's maps, without their structural modes at
 ``z = 1`` (:func:`loop_radius`, the verdict of :mod:`hapticlib.verify.loop`'s maps): the
-translations each map keeps removed exactly, the eigenvalues of many batches computed in one
-call per matrix size (:func:`_radii`)."""
+translations each map keeps removed exactly, the eigenvalues of many batches computed one call
+for each group of maps that keep the same translations (:func:`_radii`)."""
 
 from __future__ import annotations
 

@@ -135,7 +135,8 @@ class _Loops:
 
     def radii_many(self, cases) -> list:
         """The radii of several batches, ``cases`` a list of ``(env, values, plant, gains)``:
-        their eigenvalues gathered by matrix size, one call per size."""
+        their eigenvalues one call for each group of maps that keep the same translations
+        (:func:`~hapticlib.verify.radius._radii`)."""
         out = [
             r
             for r, _ in _radii(
