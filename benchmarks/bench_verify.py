@@ -12,7 +12,9 @@ Run on demand from the repository root: ``python benchmarks/bench_verify.py``.
    2026-12-24 at a load of 0.6 on the 2 cores: see ``benchmarks/README.md``).
    The same verification against its floor (issue 35, item 2): one ``numpy.linalg.eigvals``
    call per matrix size over every loop matrix that verification assembles, timed in the same
-   run. Target: at most 1.3x. The verification is timed with the discretized grasps kept from
+   run, the two in turn (``PAIRS`` pairs: the figure is the median of the pairs' ratios, each
+   two runs made a moment apart, so that a drift of the machine's speed moves both). Target:
+   at most 1.3x. The verification is timed with the discretized grasps kept from
    an earlier one (as a design's verifications run, ``hapticlib.verify.search_loops._PLANTS``) and,
    printed beside it, with none kept (a first verification in a fresh process).
 2. ``hapticlib.verify.checked.impedance_design`` with the default model (the exact loop's own
@@ -26,6 +28,7 @@ Exit status 1 if a target is missed or the two routes disagree on the worst grid
 """
 
 import itertools
+import statistics
 import sys
 import time
 
@@ -44,6 +47,7 @@ from hapticlib.verify.search import DEFAULT_FAMILY, Termination, termination_rad
 TARGET_BATCH = 0.25
 TARGET_FLOOR = 1.3
 TARGET_DESIGN = 5.0
+PAIRS = 15  # the verification and its floor, in turn
 
 
 def loop_matrices_of(fn):
@@ -72,6 +76,24 @@ def eigvals_floor(mats, repeat=5):
     stacks = [np.concatenate(v) for v in by_size.values()]
     t, _ = best(lambda: [np.linalg.eigvals(S) for S in stacks], repeat)
     return t, {m: sum(a.shape[0] for a in v) for m, v in sorted(by_size.items())}
+
+
+def in_turn(run, mats, pairs):
+    """The verification and its floor timed in turn, ``pairs`` times (one warm-up each), so that
+    each ratio compares two runs made a moment apart while the machine's speed drifts:
+    ``(verification, floor, ratio)`` as medians (the ratio's over the pairs), the last
+    verification and the floor's matrix sizes."""
+    run()
+    eigvals_floor(mats, repeat=1)
+    tv, tf = [], []
+    for _ in range(pairs):
+        t0 = time.perf_counter()
+        v = run()
+        tv.append(time.perf_counter() - t0)
+        t, sizes = eigvals_floor(mats, repeat=1)
+        tf.append(t)
+    ratio = statistics.median(a / b for a, b in zip(tv, tf, strict=True))
+    return statistics.median(tv), statistics.median(tf), ratio, v, sizes
 
 
 def grid_terminations(family=DEFAULT_FAMILY):
@@ -131,11 +153,10 @@ def main() -> int:
         search._PLANTS.clear()
         search._GRIDS.clear()
         t_cold, _ = best(run, repeat=1)  # nothing discretized yet
-        t_v, v = best(run, repeat=5)
-        t_floor, sizes = eigvals_floor(loop_matrices_of(run))
+        mats = loop_matrices_of(run)
+        t_v, t_floor, floor_ratio, v, sizes = in_turn(run, mats, PAIRS)
         agree = abs(r_grid - r_one) <= 1e-12 * max(1.0, abs(r_one))
         ratio = t_v / t_one_all
-        floor_ratio = t_v / t_floor
         good = agree and ratio <= TARGET_BATCH and floor_ratio <= TARGET_FLOOR
         ok &= good
         if display == "impedance":

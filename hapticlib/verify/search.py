@@ -196,15 +196,12 @@ def _refine(loops: _Loops, env: str, u0: np.ndarray, r0: float, budget: int):
     lo = np.array([math.log10(RANGES[n][0]) for n in names])
     hi = np.array([math.log10(RANGES[n][1]) for n in names])
     d = len(names)
+    moves = np.repeat(np.eye(d), 2, axis=0) * np.tile([1.0, -1.0], d)[:, None]
     u, r, step = u0.copy(), r0, 0.5
     for _ in range(budget):
         if step < STEP_MIN:
             break
-        trials = np.repeat(u[None], 2 * d, axis=0)
-        for j in range(d):
-            trials[2 * j, j] += step
-            trials[2 * j + 1, j] -= step
-        trials = np.clip(trials, lo, hi)
+        trials = np.clip(u + step * moves, lo, hi)  # u[j] + step and u[j] - step, axis by axis
         keep = np.any(trials != u, axis=1)
         if not keep.any():
             step /= 2
