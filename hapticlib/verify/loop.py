@@ -403,10 +403,14 @@ def _assemble(device, display, environment, controller, grasps, lat, vf, lag, ga
         new[:, idx["cmd_1"], :] = F
         for i in range(1, n_cmd):
             new[:, idx[f"cmd_{i + 1}"], :] = cmd[i - 1]
-    chain = Ad @ z + b_new[:, :, None] * applied[:, None, :]
+    # the chain: A_d z + b u, written in place (z the unit states: A_d z is A_d in the chain's
+    # own columns and 0 in the others, as the product gives them, +0 where it sums zeros)
+    chain = new[:, :nz, :]
+    np.multiply(b_new[:, :, None], applied[:, None, :], out=chain)
+    chain[:, :, :nz] += Ad + 0.0
+    chain[:, :, nz:] += 0.0
     if b_old is not None:
         chain += b_old[:, :, None] * cmd[lat.whole][:, None, :]
-    new[:, :nz, :] = chain
     return new
 
 
