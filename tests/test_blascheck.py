@@ -5,6 +5,7 @@ checked is what it has imported); nothing here times anything."""
 
 import textwrap
 
+import pytest
 from helpers import run_python
 
 #: A scenario's trial as the simulate command runs it, then what the interpreter has imported.
@@ -88,3 +89,49 @@ def test_without_the_files_numba_takes_its_usual_path():
     res = run_python(["-c", code])
     assert res.returncode == 0, res.stderr
     assert res.stdout.split() == ["False", "False"]
+
+
+#: The finder's edge cases (an independent review found them in its first version): a spec asked
+#: for before the import, a failed import retried, another finder after it that must be asked.
+EDGES = textwrap.dedent("""
+    import sys, importlib.util, importlib.abc
+    from hapticlib.sim import blascheck
+    case = sys.argv[1]
+    assert blascheck.preload()
+    ours = lambda: [f for f in sys.meta_path if type(f).__module__ == blascheck.__name__]
+    if case == 'find_spec first':
+        assert importlib.util.find_spec('scipy.linalg') is not None
+        assert ours(), 'a spec asked for without an import leaves the finder'
+    elif case == 'failed then retried':
+        sys.modules['scipy.linalg._fblas'] = None  # the package's own import fails
+        try:
+            import scipy.linalg
+        except ImportError:
+            pass
+        else:
+            raise AssertionError('the import should have failed')
+        del sys.modules['scipy.linalg._fblas']
+        assert ours(), 'a failed import leaves the finder'
+    elif case == 'a finder after it':
+        class Counting(importlib.abc.MetaPathFinder):
+            calls = 0
+            def find_spec(self, name, path, target=None):
+                if name == 'scipy.linalg':
+                    Counting.calls += 1
+                return None
+        sys.meta_path.insert(1, Counting())
+    import scipy.linalg
+    assert scipy.linalg.cython_blas is sys.modules['scipy.linalg.cython_blas']
+    assert scipy.linalg.cython_lapack is sys.modules['scipy.linalg.cython_lapack']
+    assert not ours(), 'the finder leaves once the package is loaded'
+    if case == 'a finder after it':
+        assert Counting.calls == 1, Counting.calls  # asked once, by ours, and not skipped
+    print('ok')
+""")
+
+
+@pytest.mark.parametrize("case", ["find_spec first", "failed then retried", "a finder after it"])
+def test_the_finder_keeps_the_import_systems_order_and_outlasts_a_failure(case):
+    res = run_python(["-c", EDGES, case])
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == "ok"

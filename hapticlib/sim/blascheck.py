@@ -14,15 +14,17 @@ that numba's import finds them loaded. Nothing of numba's is changed, and numba 
 same modules, with the same check of their integer width. The simulator calls it before its
 first compiled call (:func:`hapticlib.sim.kernel.configure_cache`, the scenario's start check).
 
-A :mod:`scipy.linalg` imported later in the same process is scipy's whole package, as ever:
-a one-shot finder on :data:`sys.meta_path` sets the two modules as its attributes once it has
-run, as its import would have (``scipy.linalg.cython_blas`` then works as an attribute too).
+A :mod:`scipy.linalg` imported later in the same process is scipy's whole package, as ever,
+found by the same finders: a one-shot finder on :data:`sys.meta_path` asks those after it for
+the package and, once its ``__init__`` has run, sets the two modules as its attributes, as its
+import would have (``scipy.linalg.cython_blas`` then works as an attribute too).
 Where :mod:`scipy.linalg` is already imported, where scipy has no such files, or where anything
 here fails, :func:`preload` does nothing and numba's import takes its usual path.
 """
 
 from __future__ import annotations
 
+import contextlib
 import importlib.abc
 import importlib.machinery
 import importlib.util
@@ -70,26 +72,35 @@ def preload() -> bool:
 
 
 class _AttachWhenImported(importlib.abc.MetaPathFinder):
-    """When :mod:`scipy.linalg` is imported, import it as scipy does (the next finders' spec)
-    and, once its ``__init__`` has run, set the preloaded modules as its attributes; then leave
-    :data:`sys.meta_path`."""
+    """When :mod:`scipy.linalg` is imported, import it as the finders after this one would (their
+    spec, its loader wrapped) and, once its ``__init__`` has run, set the preloaded modules as
+    its attributes; then leave :data:`sys.meta_path`. It changes nothing while the import system
+    walks the finders (so none is skipped), and stays until a load succeeds (a spec asked for
+    without an import, or a failed import, leaves it for the next)."""
 
     def find_spec(self, fullname, path, target=None):
         if fullname != _PACKAGE:
             return None
-        sys.meta_path.remove(self)
-        spec = importlib.machinery.PathFinder.find_spec(fullname, path)
-        if spec is None or spec.loader is None:
-            return spec
-        spec.loader = _Attaching(spec.loader)
+        finders = list(sys.meta_path)
+        after = finders[finders.index(self) + 1 :] if self in finders else []
+        for finder in after:
+            find = getattr(finder, "find_spec", None)
+            spec = None if find is None else find(fullname, path, target)
+            if spec is not None:
+                break
+        else:
+            return None
+        if spec.loader is not None and not isinstance(spec.loader, _Attaching):
+            spec.loader = _Attaching(spec.loader, self)
         return spec
 
 
 class _Attaching(importlib.abc.Loader):
-    """``loader``, then the preloaded modules set as attributes of the package it loaded."""
+    """``loader``, then the preloaded modules set as attributes of the package it loaded, and
+    ``finder`` (the :class:`_AttachWhenImported` that made it) out of :data:`sys.meta_path`."""
 
-    def __init__(self, loader):
-        self._loader = loader
+    def __init__(self, loader, finder):
+        self._loader, self._finder = loader, finder
 
     def create_module(self, spec):
         return self._loader.create_module(spec)
@@ -101,3 +112,5 @@ class _Attaching(importlib.abc.Loader):
             loaded = sys.modules.get(f"{_PACKAGE}.{name}")
             if loaded is not None and not hasattr(module, name):
                 setattr(module, name, loaded)
+        with contextlib.suppress(ValueError):  # another thread's load may have removed it
+            sys.meta_path.remove(self._finder)
