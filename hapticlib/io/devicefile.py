@@ -160,7 +160,7 @@ class DeviceFile:
 def _loop_settings(data, device):
     """The ``[velocity]`` table and ``actuator_lag`` of a parsed file, checked against the
     device's sample time."""
-    from ..verify.loop import lag_seconds
+    from ..verify.plant import lag_seconds
 
     velocity = velocity_table(data["velocity"]) if "velocity" in data else DIFFERENCE
     with _checks.located("", "velocity."):

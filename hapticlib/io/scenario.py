@@ -151,7 +151,6 @@ from ..sim.simulator import (
 )
 from ..sim.verdict import Verdict, stability_verdict
 from ..units import number
-from ..verify.summaries import loop_phrase
 from .files import read_text_file, toml_mapping
 from .logs import write_csv
 from .scenario_tables import (
@@ -275,6 +274,8 @@ class Trial:
 
     def summary(self) -> str:
         """The trial's verdict and its energy at both ports, in words."""
+        from ..verify.summaries import loop_phrase  # the words of the design reports, when asked
+
         sc, v = self.scenario, self.verdict
         s, net = sc.setup, network(sc.setup.display)
         gains = ", ".join(

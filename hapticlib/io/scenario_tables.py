@@ -26,7 +26,7 @@ from ..sim import blascheck
 from ..sim.environment import ConvexPolygon, Disk, HalfPlane, Scene, contacts
 from ..sim.verdict import verdict_span
 from ..units import number
-from ..verify.loop import DELAY_PLACES, latency
+from ..verify.latencies import DELAY_PLACES, latency
 from .devicefile import read_device_file, velocity_table
 
 __all__ = ["SCHEMA"]

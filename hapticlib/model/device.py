@@ -23,9 +23,11 @@ import numpy as np
 
 from .. import _checks, paper
 from ..errors import InputError, InputTypeError
-from .discretize import chain_actuator_realization, chain_poles, chain_twoport
-from .twoport import ENTRY_RTOL
 from .zdomain import frequency_grid
+
+# The chain's response (:mod:`.discretize`, :mod:`.twoport`) is imported by the methods that
+# delegate to it, when called: a simulation, which needs the device's data and not its
+# two-port, then starts without them.
 
 __all__ = [
     "Device",
@@ -190,6 +192,8 @@ class Device:
     @property
     def accuracy(self) -> float:
         """The two-port is computed: its entries are known to rounding (``ENTRY_RTOL``)."""
+        from .twoport import ENTRY_RTOL
+
         return ENTRY_RTOL
 
     @property
@@ -208,15 +212,21 @@ class Device:
     def twoport(self, w, *, measured_force: bool = True, model: str = "eq2"):
         """``(Y, Fm)`` of eq. (2) or the sampled model
         (:func:`~hapticlib.model.discretize.chain_twoport`)."""
+        from .discretize import chain_twoport
+
         return chain_twoport(self, w, measured_force=measured_force, model=model)
 
     def poles(self, model: str = "eq2"):
         """The discrete two-port's poles (:func:`~hapticlib.model.discretize.chain_poles`)."""
+        from .discretize import chain_poles
+
         return chain_poles(self, model)
 
     def actuator_realization(self, model: str = "eq2"):
         """``(Φ, Γ, C, D)`` of ``Y22``
         (:func:`~hapticlib.model.discretize.chain_actuator_realization`)."""
+        from .discretize import chain_actuator_realization
+
         return chain_actuator_realization(self, model)
 
 

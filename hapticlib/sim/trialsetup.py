@@ -21,6 +21,7 @@ from ..errors import InputError, InputTypeError
 from ..model.device import Device
 from ..model.human import GRASPS, Grasp, Intent
 from ..verify.latencies import Latency, latency
+from ..verify.plant import MAX_LAG  # the longest actuator lag a run accepts, as the loop
 from .environment import Scene
 from .kernel_data import DISPLAYS
 from .kernel_data import SIM_ENVIRONMENTS as ENVIRONMENTS
@@ -64,8 +65,6 @@ FORCE_RESOLUTION_RANGE = (1e-9, 10.0)
 #: N: the largest force noise (standard deviation) and friction a run accepts: beyond, they dwarf
 #: any force a haptic device applies.
 MAX_FORCE_NOISE = 1e4
-#: s: the longest actuator lag a run accepts.
-MAX_LAG = 1.0
 
 
 @dataclass(frozen=True)

@@ -95,7 +95,7 @@ from ..design.velocity import velocity_filter
 from ..errors import InputError
 from ..model.device import Device
 from .latencies import DELAY_PLACES, MAX_LATENCY, Latency, latency
-from .plant import discrete_plants
+from .plant import MAX_LAG, discrete_plants, lag_seconds  # noqa: F401 -- MAX_LAG re-exported
 from .radius import STRUCTURAL_TOL, _radii, loop_radius  # noqa: F401 -- re-exported
 
 __all__ = [
@@ -115,22 +115,6 @@ __all__ = [
 ]
 
 LOOP_ENVIRONMENTS = ("pinned", "wall", "free_penalty", "free_constraint", "object")
-
-#: s: the longest actuator lag the loop takes (as the simulator's :class:`Setup`).
-MAX_LAG = 1.0
-
-
-def lag_seconds(value) -> float:
-    """An actuator lag in s, checked (``None`` is none): from 0 to :data:`MAX_LAG`."""
-    if value is None:
-        return 0.0
-    lag = _checks.number("actuator_lag", value, "s", nonnegative=True)
-    if lag > MAX_LAG:
-        raise InputError(
-            f"actuator_lag must be from 0 to {MAX_LAG:g} s (an amplifier's and motor's electrical "
-            f"time constant), got {value!r}"
-        )
-    return lag
 
 
 def _coupling(display: str, coupling):

@@ -29,6 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _checks
+from ..errors import InputError
 from ..model.chain import damping_matrix, mass_matrix, stiffness_matrix
 from ..model.device import Device
 from ..model.expm import expm
@@ -43,7 +44,25 @@ __all__ = [
     "mechanical_energy",
     "energy_forms",
     "lag_step",
+    "lag_seconds",
+    "MAX_LAG",
 ]
+
+#: s: the longest actuator lag the loop takes (and the simulator's :class:`Setup`).
+MAX_LAG = 1.0
+
+
+def lag_seconds(value) -> float:
+    """An actuator lag in s, checked (``None`` is none): from 0 to :data:`MAX_LAG`."""
+    if value is None:
+        return 0.0
+    lag = _checks.number("actuator_lag", value, "s", nonnegative=True)
+    if lag > MAX_LAG:
+        raise InputError(
+            f"actuator_lag must be from 0 to {MAX_LAG:g} s (an amplifier's and motor's electrical "
+            f"time constant), got {value!r}"
+        )
+    return lag
 
 
 def continuous_plant(device: Device, mass=0.0, damping=0.0, stiffness=0.0):
