@@ -21,7 +21,7 @@ from ..errors import InputError, InputTypeError
 from ..model.device import Device
 from ..model.human import GRASPS, Grasp, Intent
 from ..verify.latencies import Latency, latency
-from ..verify.plant import MAX_LAG  # the longest actuator lag a run accepts, as the loop
+from ..verify.plant import lag_seconds  # the actuator lag's check, the loop's own
 from .environment import Scene
 from .kernel_data import DISPLAYS
 from .kernel_data import SIM_ENVIRONMENTS as ENVIRONMENTS
@@ -180,12 +180,8 @@ class Setup:
         object.__setattr__(self, "force_limit", float(limit))
         object.__setattr__(self, "velocity", parse_velocity(self.velocity))
         self.velocity.coefficients(self.device.sample_time)  # a cut-off the sample time allows
-        lag = _checks.number("actuator_lag", self.actuator_lag, "s", nonnegative=True)
-        if lag > MAX_LAG:
-            raise InputError(
-                f"actuator_lag must be from 0 to {MAX_LAG:g} s (an amplifier's and motor's "
-                f"electrical time constant), got {lag!r}"
-            )
+        # a number (None is refused here), then the loop's own range check
+        lag = lag_seconds(_checks.number("actuator_lag", self.actuator_lag, "s", nonnegative=True))
         object.__setattr__(self, "actuator_lag", lag)
         object.__setattr__(
             self, "seed", _checks.integer("seed", self.seed, "a non-negative integer", low=0)
