@@ -104,7 +104,11 @@ class _Known:
     sought again. Then the bisection (:func:`_bisect_plain`) runs as it always did, its steps
     the same points, asking this object: a point on the stable side of the verified stable end
     is stable, one beyond the unstable end unstable, the few between are verified. So the design
-    and its bracket are the bisection's, at the cost of about two verifications."""
+    and its bracket are the bisection's, at the cost of about two verifications, wherever
+    stability is monotone in the gain on either side of the verified ends; a window of
+    instability below the verified stable end is not seen (the plain bisection may end at it,
+    this one ends at the higher transition, both brackets verified at their two ends:
+    ``tests/test_bisection.py``)."""
 
     def __init__(self, stable: _Stability, increasing: bool):
         self.stable, self.increasing = stable, increasing
