@@ -155,8 +155,8 @@ def test_a_verdict_the_bracket_does_not_allow_falls_back_to_the_plain_bisection(
 
 @pytest.mark.parametrize(
     "b_c, delay, velocity",
-    [(100.0, 0.0, None), (100.0, 1.0, None), (300.0, 0.0, None)],
-    ids=["section VI's damping", "a sample of latency", "more damping"],
+    [(100.0, 0.0, None), (100.0, 1.0, None), (300.0, 0.0, None), (100.0, 0.0, "lowpass:100")],
+    ids=["section VI's damping", "a sample of latency", "more damping", "a filtered velocity"],
 )
 def test_the_hbfd_design_is_the_plain_bisections(monkeypatch, b_c, delay, velocity):
     """On the HBFD's exact loop (the default family), the aided bisection gives the plain
